@@ -1,0 +1,7 @@
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+
+pub use quad_control as control;
+pub use quad_dynamics as dynamics;
+pub use quad_estimators as estimators;
+pub use quad_sensors as sensors;

@@ -5,3 +5,6 @@ pub use quad_control as control;
 pub use quad_dynamics as dynamics;
 pub use quad_estimators as estimators;
 pub use quad_sensors as sensors;
+
+pub mod replay;
+pub mod sim;

@@ -1,0 +1,1 @@
+//! The closed-loop simulator: the thesis chapter 5 experiments, perfect and realistic.

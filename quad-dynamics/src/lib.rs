@@ -9,7 +9,25 @@
 #![forbid(unsafe_code)]
 
 #[cfg(not(any(feature = "std", feature = "libm")))]
-compile_error!("quad-dynamics needs its `std` feature (default) or its `libm` feature for floating-point math");
+compile_error!(
+    "quad-dynamics needs its `std` feature (default) or its `libm` feature for floating-point math"
+);
 
 #[cfg(feature = "std")]
 extern crate std;
+
+mod model;
+mod motor;
+mod params;
+mod rotation;
+mod rotor;
+mod state;
+
+pub use model::{Model, StepError};
+pub use motor::{GearRatio, MotorMap, MotorMapError, rad_s_from_rpm, rpm_from_rad_s};
+pub use params::{
+    ArDrone, GRAVITY_M_S2, HoverPoint, MASS_DRONE_1_KG, MASS_DRONE_2_KG, ParamsError,
+};
+pub use rotation::{EulerAngles, RotationError, elementary_rotations, wrap_angle};
+pub use rotor::{Allocation, AllocationError, Motor, Spin, Wrench};
+pub use state::{EarthFrameDerivative, EarthFrameState, Input, State, StateDerivative};

@@ -1,0 +1,395 @@
+//! The quadrotor model: Newton-Euler equations in the body frame (2.14, 2.15, 2.20, 2.21,
+//! corrected), the earth-frame form (3.1, 3.2, corrected), and the fixed-step RK4 integrator.
+
+use core::fmt;
+
+use nalgebra::{ComplexField, Quaternion, Vector3};
+
+use crate::params::{ArDrone, ParamsError};
+use crate::rotation::RotationError;
+use crate::rotor::{Allocation, Wrench};
+use crate::state::{EarthFrameDerivative, EarthFrameState, Input, State, StateDerivative};
+
+/// Why a step was refused or failed. The state passed in is never modified.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum StepError {
+    /// The time step was not finite and positive.
+    TimeStep,
+    /// The input contained NaN or infinity.
+    NonFiniteInput,
+    /// A commanded motor speed was negative (the AR.Drone's motors do not reverse).
+    NegativeMotorSpeed,
+    /// The state passed in was not finite.
+    NonFiniteState,
+    /// The step produced a non-finite state (overflow: the motion diverged, or dt was far too
+    /// large for the rates involved).
+    Diverged,
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::TimeStep => "time step must be finite and > 0 s",
+            Self::NonFiniteInput => "input contains NaN or infinity",
+            Self::NegativeMotorSpeed => "commanded motor speed is negative",
+            Self::NonFiniteState => "state contains NaN or infinity",
+            Self::Diverged => "integration produced a non-finite state",
+        })
+    }
+}
+
+impl core::error::Error for StepError {}
+
+/// A validated parameter set with its allocation: evaluates the equations of motion and steps
+/// them with RK4.
+///
+/// Body-frame equations (thesis 2.14, 2.15, 2.19, 2.20, 2.21, with the corrections listed in
+/// `docs/errata.md`), forces and torques in the body frame (x forward, y left, z up):
+///
+/// ```text
+/// f^B       = (0, 0, F) + R^T (0, 0, -m g) - diag(c) V^B        (thrust, gravity, optional drag)
+/// dV^B/dt   = f^B / m - Omega x V^B                              (2.14)
+/// dOmega/dt = I^-1 (tau - Omega x (I Omega))                     (2.15)
+/// dS^E/dt   = R V^B                                              (2.5)
+/// dq/dt     = q (0, Omega) / 2                                   (2.7, as a quaternion)
+/// domega_i/dt = (omega_cmd,i - omega_i) / tau_m                  (optional motor lag)
+/// ```
+///
+/// where `R^T (0, 0, -m g) = m g (sin(theta), -cos(theta) sin(phi), -cos(theta) cos(phi))`.
+///
+/// # Example
+/// ```
+/// use approx::assert_relative_eq;
+/// use quad_dynamics::{ArDrone, Input, Model};
+/// let model = Model::new(ArDrone::thesis()).unwrap();
+/// let hover = model.hover_state();
+/// let w = model.params().hover().unwrap().motor_speed_rad_s;
+/// let next = model.step(&hover, &Input::MotorSpeedRadS([w; 4]), 0.01).unwrap();
+/// assert_relative_eq!(next.position_m.z, 0.0, epsilon = 1e-12);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Model {
+    params: ArDrone,
+    allocation: Allocation<f64>,
+}
+
+impl Model {
+    /// Validates the parameters and builds the model.
+    ///
+    /// # Errors
+    /// The [`ParamsError`] of [`ArDrone::validate`].
+    ///
+    /// # Example
+    /// ```
+    /// use quad_dynamics::{ArDrone, Model, ParamsError};
+    /// assert!(Model::new(ArDrone::thesis()).is_ok());
+    /// let bad = ArDrone { arm_length_m: f64::NAN, ..ArDrone::thesis() };
+    /// assert_eq!(Model::new(bad).err(), Some(ParamsError::ArmLength));
+    /// ```
+    pub fn new(params: ArDrone) -> Result<Self, ParamsError> {
+        let allocation = params.allocation()?;
+        Ok(Self { params, allocation })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ArDrone {
+        &self.params
+    }
+
+    /// The allocation (motor shaft speeds squared to thrust and torques).
+    pub fn allocation(&self) -> &Allocation<f64> {
+        &self.allocation
+    }
+
+    /// Hovering at the origin: level, at rest, motors at the hover speed. If the hover speed
+    /// is outside the motor map the motors are still set to the speed that balances gravity.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_dynamics::{ArDrone, Model};
+    /// let m = Model::new(ArDrone::thesis()).unwrap();
+    /// assert_relative_eq!(m.hover_state().motor_speed_rad_s[0], 3054.4, epsilon = 0.1);
+    /// ```
+    pub fn hover_state(&self) -> State {
+        let w = ComplexField::sqrt(
+            self.params.mass_kg * self.params.gravity_m_s2
+                / (4.0 * self.allocation.thrust_coefficient()),
+        );
+        State {
+            motor_speed_rad_s: [w; 4],
+            ..State::default()
+        }
+    }
+
+    /// The motor speeds that act on the body: the state's with a motor lag, else the command.
+    fn acting_speeds(&self, state: &State, commanded: &[f64; 4]) -> [f64; 4] {
+        if self.params.motor_time_constant_s.is_some() {
+            state.motor_speed_rad_s
+        } else {
+            *commanded
+        }
+    }
+
+    /// Thrust and body torque acting in `state` under `input` (2.16 to 2.18).
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_dynamics::{ArDrone, Input, Model};
+    /// let m = Model::new(ArDrone::thesis()).unwrap();
+    /// let s = m.hover_state();
+    /// let w = m.wrench(&s, &Input::MotorSpeedRadS(s.motor_speed_rad_s));
+    /// assert_relative_eq!(w.thrust_n, 0.4305 * 9.81, max_relative = 1e-14);
+    /// ```
+    pub fn wrench(&self, state: &State, input: &Input) -> Wrench<f64> {
+        match input {
+            Input::MotorSpeedRadS(cmd) => self
+                .allocation
+                .wrench_from_speed(&self.acting_speeds(state, cmd)),
+            Input::Wrench(w) => *w,
+        }
+    }
+
+    fn motor_acceleration(&self, state: &State, input: &Input) -> [f64; 4] {
+        match (input, self.params.motor_time_constant_s) {
+            (Input::MotorSpeedRadS(cmd), Some(tau)) => {
+                let mut a = [0.0; 4];
+                for i in 0..4 {
+                    a[i] = (cmd[i] - state.motor_speed_rad_s[i]) / tau;
+                }
+                a
+            }
+            _ => [0.0; 4],
+        }
+    }
+
+    /// Body-frame drag force `-diag(c) V^B`, N (zero when off).
+    fn drag_body_n(&self, velocity_body_m_s: &Vector3<f64>) -> Vector3<f64> {
+        match self.params.linear_drag_n_s_m {
+            Some(c) => -c.component_mul(velocity_body_m_s),
+            None => Vector3::zeros(),
+        }
+    }
+
+    /// Angular acceleration `I^-1 (tau - Omega x I Omega)` (2.15 corrected, 2.20), rad/s^2.
+    fn angular_acceleration(&self, omega: &Vector3<f64>, torque: &Vector3<f64>) -> Vector3<f64> {
+        let i = &self.params.inertia_kg_m2;
+        let h = i.component_mul(omega);
+        (torque - omega.cross(&h)).component_div(i)
+    }
+
+    /// Specific force in the body frame, `(thrust + drag) / m` (what an ideal accelerometer at
+    /// the centre of mass measures: acceleration minus gravity, resolved in the body frame),
+    /// m/s^2. Level hover reads `(0, 0, +g)`.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_dynamics::{ArDrone, Input, Model};
+    /// let model = Model::new(ArDrone::thesis()).unwrap();
+    /// let s = model.hover_state();
+    /// let f = model.specific_force_body(&s, &Input::MotorSpeedRadS(s.motor_speed_rad_s));
+    /// assert_relative_eq!(f.z, 9.81, max_relative = 1e-12);
+    /// ```
+    pub fn specific_force_body(&self, state: &State, input: &Input) -> Vector3<f64> {
+        let wrench = self.wrench(state, input);
+        (Vector3::new(0.0, 0.0, wrench.thrust_n) + self.drag_body_n(&state.velocity_body_m_s))
+            / self.params.mass_kg
+    }
+
+    /// The state derivative `x_dot = f(x, u)` of the body-frame equations (see the type's
+    /// doc), for users who bring their own integrator. Allocation-free. A non-finite state or
+    /// input gives a non-finite derivative ([`StateDerivative::is_finite`]); nothing panics.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_dynamics::{ArDrone, EulerAngles, Input, Model, State, Wrench};
+    /// let m = Model::new(ArDrone::thesis()).unwrap();
+    /// // Free fall while rolled 90 degrees: gravity points along body +y.
+    /// let s = State::from_euler(EulerAngles::new(core::f64::consts::FRAC_PI_2, 0.0, 0.0));
+    /// let d = m.derivative(&s, &Input::Wrench(Wrench::zero()));
+    /// assert_relative_eq!(d.acceleration_body_m_s2, nalgebra::Vector3::new(0.0, -9.81, 0.0), epsilon = 1e-14);
+    /// ```
+    pub fn derivative(&self, state: &State, input: &Input) -> StateDerivative {
+        let p = &self.params;
+        let wrench = self.wrench(state, input);
+        let v = &state.velocity_body_m_s;
+        let omega = &state.angular_velocity_body_rad_s;
+        // Gravity resolved in the body frame: R^T (0, 0, -g) (2.19 corrected).
+        let gravity_body = state.attitude.inverse() * Vector3::new(0.0, 0.0, -p.gravity_m_s2);
+        let force_body = Vector3::new(0.0, 0.0, wrench.thrust_n) + self.drag_body_n(v);
+        // 2.14: m (dV/dt + Omega x V) = f.
+        let acceleration_body_m_s2 = force_body / p.mass_kg + gravity_body - omega.cross(v);
+        let q = state.attitude.into_inner();
+        let attitude_rate = q * Quaternion::from_imag(*omega) * 0.5;
+        StateDerivative {
+            velocity_earth_m_s: state.attitude * v,
+            acceleration_body_m_s2,
+            attitude_rate,
+            angular_acceleration_body_rad_s2: self.angular_acceleration(omega, &wrench.torque_n_m),
+            motor_acceleration_rad_s2: self.motor_acceleration(state, input),
+        }
+    }
+
+    /// The earth-frame form (equation 3.2, corrected): earth-frame acceleration from 3.1,
+    ///
+    /// ```text
+    /// x_ddot = (sin psi sin phi + cos psi sin theta cos phi) F/m
+    /// y_ddot = (-cos psi sin phi + sin psi sin theta cos phi) F/m
+    /// z_ddot = -g + cos theta cos phi F/m
+    /// ```
+    /// (plus `R (-diag(c) V^B) / m` with drag), Euler rates `T Omega` (2.7, 2.8), and the
+    /// rotational equations as in the body frame. In 3.1 the Coriolis term is not neglected: it
+    /// cancels exactly, since `R_dot V^B = R (Omega x V^B)`.
+    ///
+    /// # Errors
+    /// [`RotationError::GimbalLock`] at pitch = +-90 degrees, where T is singular;
+    /// [`RotationError::NonFinite`] for non-finite angles.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_dynamics::{ArDrone, EulerAngles, Input, Model, State};
+    /// let model = Model::new(ArDrone::thesis()).unwrap();
+    /// let s = State::from_euler(EulerAngles::new(0.0, 0.2, 0.0));
+    /// let hover_w = model.params().hover().unwrap().motor_speed_rad_s;
+    /// let d = model.earth_frame_derivative(&s.to_earth_frame(), &Input::MotorSpeedRadS([hover_w; 4])).unwrap();
+    /// // Positive pitch tilts the thrust forward: accelerate toward +x.
+    /// assert_relative_eq!(d.acceleration_earth_m_s2.x, 9.81 * 0.2_f64.sin(), max_relative = 1e-12);
+    /// ```
+    pub fn earth_frame_derivative(
+        &self,
+        state: &EarthFrameState,
+        input: &Input,
+    ) -> Result<EarthFrameDerivative, RotationError> {
+        let p = &self.params;
+        let a = &state.attitude;
+        let t = a.euler_rate_matrix()?;
+        let r = a.rotation_matrix();
+        let body = State {
+            position_m: state.position_m,
+            velocity_body_m_s: r.transpose() * state.velocity_earth_m_s,
+            attitude: a.to_quaternion(),
+            angular_velocity_body_rad_s: state.angular_velocity_body_rad_s,
+            motor_speed_rad_s: state.motor_speed_rad_s,
+        };
+        let wrench = self.wrench(&body, input);
+        let f_m = wrench.thrust_n / p.mass_kg;
+        let (sf, cf) = ComplexField::sin_cos(a.roll);
+        let (st, ct) = ComplexField::sin_cos(a.pitch);
+        let (sp, cp) = ComplexField::sin_cos(a.yaw);
+        let drag_earth = r * self.drag_body_n(&body.velocity_body_m_s) / p.mass_kg;
+        let acceleration_earth_m_s2 = Vector3::new(
+            (sp * sf + cp * st * cf) * f_m,
+            (-cp * sf + sp * st * cf) * f_m,
+            -p.gravity_m_s2 + ct * cf * f_m,
+        ) + drag_earth;
+        Ok(EarthFrameDerivative {
+            velocity_earth_m_s: state.velocity_earth_m_s,
+            acceleration_earth_m_s2,
+            euler_rates_rad_s: t * state.angular_velocity_body_rad_s,
+            angular_acceleration_body_rad_s2: self
+                .angular_acceleration(&state.angular_velocity_body_rad_s, &wrench.torque_n_m),
+            motor_acceleration_rad_s2: self.motor_acceleration(&body, input),
+        })
+    }
+
+    /// One classical fourth-order Runge-Kutta step of length `dt` (s) with the input held
+    /// constant over the step: `state, input, dt -> state`. Allocation-free. The quaternion is
+    /// renormalised at each stage and at the end; without a motor lag the returned motor
+    /// speeds are the commanded ones.
+    ///
+    /// Accuracy: local error O(dt^5), global O(dt^4). For the AR.Drone, dt = 1e-3 s keeps a
+    /// 10 rad/s tumble's energy and angular momentum to 1e-6 over 10 s (see the tests).
+    ///
+    /// # Errors
+    /// [`StepError`] for a bad dt, input or state, and [`StepError::Diverged`] when the result
+    /// is not finite. The input state is never modified.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_dynamics::{ArDrone, Input, Model, State, StepError, Wrench};
+    /// let model = Model::new(ArDrone::thesis()).unwrap();
+    /// let fall = Input::Wrench(Wrench::zero());
+    /// let s = model.step(&State::default(), &fall, 0.5).unwrap();
+    /// assert_relative_eq!(s.position_m.z, -0.5 * 9.81 * 0.25, epsilon = 1e-12);
+    /// assert_eq!(model.step(&s, &fall, -1.0), Err(StepError::TimeStep));
+    /// ```
+    pub fn step(&self, state: &State, input: &Input, dt: f64) -> Result<State, StepError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(StepError::TimeStep);
+        }
+        if !input.is_finite() {
+            return Err(StepError::NonFiniteInput);
+        }
+        if let Input::MotorSpeedRadS(w) = input
+            && w.iter().any(|&x| x < 0.0)
+        {
+            return Err(StepError::NegativeMotorSpeed);
+        }
+        if !state.is_finite() {
+            return Err(StepError::NonFiniteState);
+        }
+        let k1 = self.derivative(state, input);
+        let s2 = state.advanced(&k1, 0.5 * dt);
+        let k2 = self.derivative(&s2, input);
+        let s3 = state.advanced(&k2, 0.5 * dt);
+        let k3 = self.derivative(&s3, input);
+        let s4 = state.advanced(&k3, dt);
+        let k4 = self.derivative(&s4, input);
+        let k = rk4_weighted(&k1, &k2, &k3, &k4);
+        let mut next = state.advanced(&k, dt);
+        if self.params.motor_time_constant_s.is_none()
+            && let Input::MotorSpeedRadS(w) = input
+        {
+            next.motor_speed_rad_s = *w;
+        }
+        if next.is_finite() {
+            Ok(next)
+        } else {
+            Err(StepError::Diverged)
+        }
+    }
+}
+
+/// The RK4 slope `(k1 + 2 k2 + 2 k3 + k4) / 6`.
+fn rk4_weighted(
+    k1: &StateDerivative,
+    k2: &StateDerivative,
+    k3: &StateDerivative,
+    k4: &StateDerivative,
+) -> StateDerivative {
+    let w = |a: f64, b: f64, c: f64, d: f64| (a + 2.0 * b + 2.0 * c + d) / 6.0;
+    let mut motor = [0.0; 4];
+    for (i, m) in motor.iter_mut().enumerate() {
+        *m = w(
+            k1.motor_acceleration_rad_s2[i],
+            k2.motor_acceleration_rad_s2[i],
+            k3.motor_acceleration_rad_s2[i],
+            k4.motor_acceleration_rad_s2[i],
+        );
+    }
+    StateDerivative {
+        velocity_earth_m_s: (k1.velocity_earth_m_s
+            + (k2.velocity_earth_m_s + k3.velocity_earth_m_s) * 2.0
+            + k4.velocity_earth_m_s)
+            / 6.0,
+        acceleration_body_m_s2: (k1.acceleration_body_m_s2
+            + (k2.acceleration_body_m_s2 + k3.acceleration_body_m_s2) * 2.0
+            + k4.acceleration_body_m_s2)
+            / 6.0,
+        attitude_rate: (k1.attitude_rate
+            + (k2.attitude_rate + k3.attitude_rate) * 2.0
+            + k4.attitude_rate)
+            / 6.0,
+        angular_acceleration_body_rad_s2: (k1.angular_acceleration_body_rad_s2
+            + (k2.angular_acceleration_body_rad_s2 + k3.angular_acceleration_body_rad_s2) * 2.0
+            + k4.angular_acceleration_body_rad_s2)
+            / 6.0,
+        motor_acceleration_rad_s2: motor,
+    }
+}

@@ -1,0 +1,133 @@
+//! Gyro integration through a first-order high-pass (thesis 4.7 to 4.9; section 4.2.2).
+
+use crate::error::{
+    EstimatorError, check_dt, check_input, check_meas, check_positive, check_result,
+};
+use crate::first_order::{Cached, FirstOrder};
+
+/// Angle from the gyro rate through a high-pass and an integrator (figure 4.2):
+/// `Theta(s) = tau s/(tau s + 1) * G(s)/s = tau / (tau s + 1) * G(s)` (4.7), discretised
+/// exactly by the bilinear transform (4.8):
+///
+/// `Theta_k = a Theta_{k-1} + tau b (g_k + g_{k-1})`, `a = (2 tau - T) / (2 tau + T)`,
+/// `b = T / (2 tau + T)`.
+///
+/// The thesis' 4.9 writes `2 tau b g_k` in place of `tau b (g_k + g_{k-1})`: the same DC gain
+/// but not the bilinear transform (see the errata).
+///
+/// - Frame and sign: whatever axis the rate is about (body roll, pitch or yaw, right-handed,
+///   rad/s); the angle in rad, same sign.
+/// - Bias: a constant gyro bias `b_g` leaves the bounded steady-state error `tau * b_g` (DC
+///   gain `tau`), approached monotonically and never exceeded when starting from zero, while
+///   plain integration drifts as `b_g t`.
+/// - Valid range: `tau > 0`; rates any finite value.
+/// - Large `dt`: steps longer than `2 tau` use `T = 2 tau` (`a = 0`), so after a dropped run of
+///   samples the angle settles to `tau` times the mean of the last two rates (what the
+///   continuous filter approaches after a long time) instead of ringing.
+/// - The first update after [`new`](Self::new) uses `g_{k-1} = g_k` (no previous rate).
+/// - Size: 28 bytes.
+///
+/// # Example
+/// ```
+/// use quad_estimators::HighPassGyroIntegrator;
+/// let mut f = HighPassGyroIntegrator::with_sample_period(2.0, 0.005).unwrap();
+/// // A 0.01 rad/s bias alone: the angle error stays below tau * bias = 0.02 rad.
+/// let mut angle = 0.0;
+/// for _ in 0..20_000 {
+///     angle = f.step(0.01).unwrap();
+/// }
+/// approx::assert_relative_eq!(angle, 0.02, max_relative = 1e-4);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HighPassGyroIntegrator {
+    tau: f32,
+    cached: Cached<FirstOrder>,
+    angle: f32,
+    rate_prev: Option<f32>,
+}
+
+impl HighPassGyroIntegrator {
+    /// High-pass time constant `time_constant_s` (> 0, finite; the thesis' `tau`), per-call `dt`.
+    ///
+    /// # Errors
+    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
+    pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
+        check_positive(time_constant_s, "time_constant_s")?;
+        Ok(Self {
+            tau: time_constant_s,
+            cached: Cached {
+                period_s: 0.0,
+                coeffs: FirstOrder { a: 0.0, b: 0.0 },
+            },
+            angle: 0.0,
+            rate_prev: None,
+        })
+    }
+
+    /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`.
+    ///
+    /// # Errors
+    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`, `sample_period_s`).
+    pub fn with_sample_period(
+        time_constant_s: f32,
+        sample_period_s: f32,
+    ) -> Result<Self, EstimatorError> {
+        let mut f = Self::new(time_constant_s)?;
+        check_positive(sample_period_s, "sample_period_s")?;
+        f.cached = Cached {
+            period_s: sample_period_s,
+            coeffs: FirstOrder::new(time_constant_s, sample_period_s),
+        };
+        Ok(f)
+    }
+
+    /// The time constant in seconds.
+    pub fn time_constant_s(&self) -> f32 {
+        self.tau
+    }
+
+    /// The current angle estimate in rad.
+    pub fn angle_rad(&self) -> f32 {
+        self.angle
+    }
+
+    /// Sets the angle (rad) and forgets the previous rate.
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteMeasurement`] for a non-finite value; nothing changes.
+    pub fn reset(&mut self, angle_rad: f32) -> Result<(), EstimatorError> {
+        check_meas(angle_rad)?;
+        self.angle = angle_rad;
+        self.rate_prev = None;
+        Ok(())
+    }
+
+    /// Integrates gyro rate `rate_rad_s` over `dt_s` seconds; returns the angle in rad.
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteInput`], [`EstimatorError::InvalidTimeStep`],
+    /// [`EstimatorError::NonFiniteResult`]; the state is then unchanged.
+    pub fn update(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
+        check_input(rate_rad_s)?;
+        check_dt(dt_s)?;
+        let c = if dt_s == self.cached.period_s {
+            self.cached.coeffs
+        } else {
+            FirstOrder::new(self.tau, dt_s)
+        };
+        let gp = self.rate_prev.unwrap_or(rate_rad_s);
+        let angle = c.a * self.angle + self.tau * c.b * (rate_rad_s + gp);
+        check_result(&[angle])?;
+        self.angle = angle;
+        self.rate_prev = Some(rate_rad_s);
+        Ok(angle)
+    }
+
+    /// [`update`](Self::update) at the fixed sample period.
+    ///
+    /// # Errors
+    /// As `update`; [`EstimatorError::InvalidTimeStep`] without a fixed period.
+    pub fn step(&mut self, rate_rad_s: f32) -> Result<f32, EstimatorError> {
+        self.update(rate_rad_s, self.cached.period_s)
+    }
+}

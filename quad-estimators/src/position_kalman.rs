@@ -1,0 +1,355 @@
+//! Kalman filter on camera position and velocity (thesis 4.35 to 4.37; section 4.4.3).
+
+use crate::PositionVelocity;
+use crate::error::{
+    EstimatorError, check_dt, check_input, check_meas, check_non_negative, check_positive,
+    check_result,
+};
+use num_traits::Float;
+
+/// Linear model of one camera axis: `reading = scale * position + offset_m` (+ noise).
+///
+/// This is the thesis' Kinect model as its identification (3.10) actually fits it: for X,
+/// `X = P - 0.1153 P + 0.297`, i.e. scale `1 - 0.1153`, offset 0.297 m. (Equations 3.4 and 4.36
+/// write `p + alpha o`, which is not what 3.10 fits; see the errata.)
+///
+/// # Example
+/// ```
+/// use quad_estimators::CameraAxis;
+/// let x = CameraAxis::KINECT_X;
+/// approx::assert_relative_eq!(x.true_position(x.reading(2.5)), 2.5, max_relative = 1e-6);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraAxis {
+    /// Scale factor (dimensionless), finite, `|scale| >= 1e-3`.
+    pub scale: f32,
+    /// Offset, m, finite.
+    pub offset_m: f32,
+}
+
+impl Default for CameraAxis {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl CameraAxis {
+    /// A perfect camera.
+    pub const IDENTITY: Self = Self {
+        scale: 1.0,
+        offset_m: 0.0,
+    };
+    /// The thesis' Kinect X fit (3.10), valid for readings 1.641 m to 3.936 m.
+    pub const KINECT_X: Self = Self {
+        scale: 1.0 - 0.1153,
+        offset_m: 0.297,
+    };
+    /// The thesis' Kinect Y fit (3.10), valid for readings 2.009 m to 3.837 m.
+    pub const KINECT_Y: Self = Self {
+        scale: 1.0 + 0.3637,
+        offset_m: -1.1203,
+    };
+
+    /// Checks the ranges.
+    ///
+    /// # Errors
+    /// [`EstimatorError::InvalidParameter`] (`scale` or `offset_m`).
+    pub fn validate(&self) -> Result<(), EstimatorError> {
+        if !(self.scale.is_finite() && Float::abs(self.scale) >= 1e-3) {
+            return Err(EstimatorError::InvalidParameter { name: "scale" });
+        }
+        if !self.offset_m.is_finite() {
+            return Err(EstimatorError::InvalidParameter { name: "offset_m" });
+        }
+        Ok(())
+    }
+
+    /// The noise-free reading of a true position (m).
+    pub fn reading(&self, position_m: f32) -> f32 {
+        self.scale * position_m + self.offset_m
+    }
+
+    /// The true position (m) of a reading, inverting the model.
+    pub fn true_position(&self, reading_m: f32) -> f32 {
+        (reading_m - self.offset_m) / self.scale
+    }
+}
+
+/// Configuration of [`PositionKalman`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionKalmanConfig {
+    /// Standard deviation of the acceleration disturbance `sigma_a`, m/s², >= 0 (4.37).
+    pub accel_noise_std_m_s2: f32,
+    /// Standard deviation of the camera reading `sigma_z`, m, > 0 (4.37; the thesis' Kinect:
+    /// 0.025 m on X, 0.007 m on Y).
+    pub measurement_std_m: f32,
+    /// The camera's scale and offset on this axis.
+    pub camera: CameraAxis,
+    /// Initial position standard deviation, m, >= 0.
+    pub initial_position_std_m: f32,
+    /// Initial velocity standard deviation, m/s, >= 0.
+    pub initial_velocity_std_m_s: f32,
+}
+
+impl Default for PositionKalmanConfig {
+    /// `sigma_a = 1 m/s²`, `sigma_z = 0.025 m`, identity camera, initial stds 10 m and 1 m/s.
+    fn default() -> Self {
+        Self {
+            accel_noise_std_m_s2: 1.0,
+            measurement_std_m: 0.025,
+            camera: CameraAxis::IDENTITY,
+            initial_position_std_m: 10.0,
+            initial_velocity_std_m_s: 1.0,
+        }
+    }
+}
+
+impl PositionKalmanConfig {
+    /// Checks every field's range.
+    ///
+    /// # Errors
+    /// [`EstimatorError::InvalidParameter`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), EstimatorError> {
+        check_non_negative(self.accel_noise_std_m_s2, "accel_noise_std_m_s2")?;
+        check_positive(self.measurement_std_m, "measurement_std_m")?;
+        self.camera.validate()?;
+        check_non_negative(self.initial_position_std_m, "initial_position_std_m")?;
+        check_non_negative(self.initial_velocity_std_m_s, "initial_velocity_std_m_s")?;
+        Ok(())
+    }
+
+    /// `Q = sigma_a² [[dt⁴/4, dt³/2], [dt³/2, dt²]]` (4.37) as `[Q00, Q01, Q11]` (m², m²/s,
+    /// m²/s²), for step `dt_s` in s: acceleration white and constant over each step.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_estimators::PositionKalmanConfig;
+    /// let c = PositionKalmanConfig { accel_noise_std_m_s2: 2.0, ..Default::default() };
+    /// let [q00, q01, q11] = c.process_noise(0.1);
+    /// approx::assert_relative_eq!(q00, 4.0 * 1e-4 / 4.0, max_relative = 1e-5);
+    /// approx::assert_relative_eq!(q01, 4.0 * 1e-3 / 2.0, max_relative = 1e-5);
+    /// approx::assert_relative_eq!(q11, 4.0 * 1e-2, max_relative = 1e-5);
+    /// ```
+    pub fn process_noise(&self, dt_s: f32) -> [f32; 3] {
+        let s2 = self.accel_noise_std_m_s2 * self.accel_noise_std_m_s2;
+        let g0 = 0.5 * dt_s * dt_s;
+        let g1 = dt_s;
+        [s2 * g0 * g0, s2 * g0 * g1, s2 * g1 * g1]
+    }
+}
+
+/// Kalman filter on one earth axis with state `(P, V)` (m, m/s), acceleration input `a`
+/// (m/s², earth frame, same axis) and the camera reading as measurement (4.35 to 4.37):
+///
+/// - predict: `x = F x + B a`, `F = [[1, dt], [0, 1]]`, `B = [dt²/2, dt]^T`, `P = F P F^T + Q`;
+/// - update: `z = scale P + offset + v` (the camera model, [`CameraAxis`]), so
+///   `H = [scale, 0]`, `y = z - offset - H x`, `S = H P H^T + R`, `K = P H^T / S`; Joseph form.
+///
+/// The state is the true position, not the camera's biased reading.
+///
+/// - Large `dt`: the prediction is the model's for any `dt` (variance grows as `dt⁴`), so
+///   after a dropped run of fixes the next reading dominates; a step that would overflow is
+///   refused ([`EstimatorError::NonFiniteResult`]) and nothing changes.
+/// - Size: 64 bytes.
+///
+/// # Example
+/// ```
+/// use quad_estimators::{CameraAxis, PositionKalman, PositionKalmanConfig};
+/// let cfg = PositionKalmanConfig { camera: CameraAxis::KINECT_X, ..Default::default() };
+/// let mut kf = PositionKalman::with_sample_period(cfg, 1.0 / 30.0).unwrap();
+/// for _ in 0..300 {
+///     kf.step(CameraAxis::KINECT_X.reading(2.0), 0.0).unwrap();
+/// }
+/// approx::assert_relative_eq!(kf.estimate().position_m, 2.0, max_relative = 1e-4);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionKalman {
+    config: PositionKalmanConfig,
+    r: f32,
+    period_s: f32,
+    q_fixed: [f32; 3],
+    pos: f32,
+    vel: f32,
+    p00: f32,
+    p01: f32,
+    p11: f32,
+}
+
+impl PositionKalman {
+    /// At position 0, velocity 0 and the configured initial covariance, per-call `dt`.
+    ///
+    /// # Errors
+    /// [`EstimatorError::InvalidParameter`] from [`PositionKalmanConfig::validate`].
+    pub fn new(config: PositionKalmanConfig) -> Result<Self, EstimatorError> {
+        config.validate()?;
+        let sp = config.initial_position_std_m;
+        let sv = config.initial_velocity_std_m_s;
+        Ok(Self {
+            config,
+            r: config.measurement_std_m * config.measurement_std_m,
+            period_s: 0.0,
+            q_fixed: [0.0; 3],
+            pos: 0.0,
+            vel: 0.0,
+            p00: sp * sp,
+            p01: 0.0,
+            p11: sv * sv,
+        })
+    }
+
+    /// As [`new`](Self::new), with `Q` precomputed for `sample_period_s`.
+    ///
+    /// # Errors
+    /// [`EstimatorError::InvalidParameter`].
+    pub fn with_sample_period(
+        config: PositionKalmanConfig,
+        sample_period_s: f32,
+    ) -> Result<Self, EstimatorError> {
+        let mut f = Self::new(config)?;
+        check_positive(sample_period_s, "sample_period_s")?;
+        f.period_s = sample_period_s;
+        f.q_fixed = config.process_noise(sample_period_s);
+        Ok(f)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PositionKalmanConfig {
+        &self.config
+    }
+
+    /// The estimate (true position, velocity).
+    pub fn estimate(&self) -> PositionVelocity {
+        PositionVelocity {
+            position_m: self.pos,
+            velocity_m_s: self.vel,
+        }
+    }
+
+    /// Covariance `[[P_pp, P_pv], [P_vp, P_vv]]` (m², m²/s, m²/s²); symmetric.
+    pub fn covariance(&self) -> [[f32; 2]; 2] {
+        [[self.p00, self.p01], [self.p01, self.p11]]
+    }
+
+    /// Sets the estimate and the covariance diagonal (stds), correlation zero.
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteMeasurement`], [`EstimatorError::InvalidParameter`];
+    /// nothing changes on error.
+    pub fn reset(
+        &mut self,
+        estimate: PositionVelocity,
+        position_std_m: f32,
+        velocity_std_m_s: f32,
+    ) -> Result<(), EstimatorError> {
+        check_meas(estimate.position_m)?;
+        check_meas(estimate.velocity_m_s)?;
+        check_non_negative(position_std_m, "position_std_m")?;
+        check_non_negative(velocity_std_m_s, "velocity_std_m_s")?;
+        self.pos = estimate.position_m;
+        self.vel = estimate.velocity_m_s;
+        self.p00 = position_std_m * position_std_m;
+        self.p01 = 0.0;
+        self.p11 = velocity_std_m_s * velocity_std_m_s;
+        Ok(())
+    }
+
+    /// Predict only (no camera fix) with acceleration `accel_m_s2` over `dt_s`.
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteInput`], [`EstimatorError::InvalidTimeStep`],
+    /// [`EstimatorError::NonFiniteResult`]; nothing changes on error.
+    pub fn predict(
+        &mut self,
+        accel_m_s2: f32,
+        dt_s: f32,
+    ) -> Result<PositionVelocity, EstimatorError> {
+        check_input(accel_m_s2)?;
+        check_dt(dt_s)?;
+        let [q0, q1, q2] = if dt_s == self.period_s {
+            self.q_fixed
+        } else {
+            self.config.process_noise(dt_s)
+        };
+        let pos = self.pos + dt_s * self.vel + 0.5 * dt_s * dt_s * accel_m_s2;
+        let vel = self.vel + dt_s * accel_m_s2;
+        let p00 = self.p00 + 2.0 * dt_s * self.p01 + dt_s * dt_s * self.p11 + q0;
+        let p01 = self.p01 + dt_s * self.p11 + q1;
+        let p11 = self.p11 + q2;
+        check_result(&[pos, vel, p00, p01, p11])?;
+        self.pos = pos;
+        self.vel = vel;
+        self.p00 = p00;
+        self.p01 = p01;
+        self.p11 = p11;
+        Ok(self.estimate())
+    }
+
+    /// Measurement update with the camera reading `reading_m` (m, the camera's own, biased,
+    /// value).
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteMeasurement`], [`EstimatorError::NonFiniteResult`];
+    /// nothing changes on error.
+    pub fn correct(&mut self, reading_m: f32) -> Result<PositionVelocity, EstimatorError> {
+        check_meas(reading_m)?;
+        let h = self.config.camera.scale;
+        let y = reading_m - self.config.camera.offset_m - h * self.pos;
+        let s = h * h * self.p00 + self.r;
+        let k0 = h * self.p00 / s;
+        let k1 = h * self.p01 / s;
+        let pos = self.pos + k0 * y;
+        let vel = self.vel + k1 * y;
+        // Joseph: A = I - K H = [[1 - k0 h, 0], [-k1 h, 1]].
+        let a00 = 1.0 - k0 * h;
+        let a10 = -k1 * h;
+        let r = self.r;
+        let p00 = a00 * a00 * self.p00 + k0 * k0 * r;
+        let p01 = a00 * (a10 * self.p00 + self.p01) + k0 * k1 * r;
+        let p11 = a10 * a10 * self.p00 + 2.0 * a10 * self.p01 + self.p11 + k1 * k1 * r;
+        check_result(&[pos, vel, p00, p01, p11])?;
+        self.pos = pos;
+        self.vel = vel;
+        self.p00 = p00;
+        self.p01 = p01;
+        self.p11 = p11;
+        Ok(self.estimate())
+    }
+
+    /// Predict then correct. All or nothing.
+    ///
+    /// # Errors
+    /// As [`predict`](Self::predict) and [`correct`](Self::correct).
+    pub fn update(
+        &mut self,
+        reading_m: f32,
+        accel_m_s2: f32,
+        dt_s: f32,
+    ) -> Result<PositionVelocity, EstimatorError> {
+        check_meas(reading_m)?;
+        let mut next = *self;
+        next.predict(accel_m_s2, dt_s)?;
+        let e = next.correct(reading_m)?;
+        *self = next;
+        Ok(e)
+    }
+
+    /// [`update`](Self::update) at the fixed sample period.
+    ///
+    /// # Errors
+    /// As `update`; [`EstimatorError::InvalidTimeStep`] without a fixed period.
+    pub fn step(
+        &mut self,
+        reading_m: f32,
+        accel_m_s2: f32,
+    ) -> Result<PositionVelocity, EstimatorError> {
+        self.update(reading_m, accel_m_s2, self.period_s)
+    }
+
+    /// Kalman gain `[K_p, K_v] = P H^T / (H P H^T + R)` from the current `P`: after
+    /// [`predict`](Self::predict) it is the gain the next [`correct`](Self::correct) uses.
+    pub fn gain(&self) -> [f32; 2] {
+        let h = self.config.camera.scale;
+        let s = h * h * self.p00 + self.r;
+        [h * self.p00 / s, h * self.p01 / s]
+    }
+}

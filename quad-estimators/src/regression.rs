@@ -1,0 +1,381 @@
+//! Linear-regression derivative over a moving window (thesis 4.5, 4.6; section 4.2.1).
+
+use crate::error::{EstimatorError, check_dt, check_meas, check_positive};
+
+/// Slope of the least-squares line through the last `N` samples, in units per second, for
+/// uniformly spaced samples (the AR.Drone driver's vertical speed: `N = 3` sonar heights at
+/// 25 Hz).
+///
+/// With the samples of the window at `x_i = 0, 1, ..., n - 1` (oldest first, `n = min(count, N)`),
+/// the least-squares slope of `y = k x + b` (4.5) is (4.6)
+///
+/// `k = (n Σ x_i y_i - Σ x_i Σ y_i) / (n Σ x_i² - (Σ x_i)²)` (per sample),
+///
+/// and the derivative is `k / T` with `T` the sample period in seconds (the thesis' pseudo-code
+/// multiplies by `T`; see the errata). The estimate is the slope at the window's centre, so it
+/// lags the newest sample by `(N - 1) T / 2`.
+///
+/// - Units: whatever unit `y` has, per second (m in, m/s out).
+/// - Work per sample: O(1) (running sums; an exact re-summation over the window is built
+///   alongside and replaces the running sums every `N` samples, so rounding never drifts).
+/// - Until two samples have arrived the slope is undefined and [`update`](Self::update)
+///   returns `Ok(None)`; with `2 <= count < N` the fit uses the samples available.
+/// - `N >= 2` is checked at compile time.
+/// - Missing samples: there is nothing to predict; skip the update. This variant assumes the
+///   samples it is given are one period apart, so when samples can be dropped (or `dt`
+///   jitters) use [`TimedRegressionDerivative`].
+/// - Size: `4 N + 44` bytes on 64-bit targets, rounded up to a multiple of 8 (`4 N + 32` on
+///   32-bit; `usize` indices).
+///
+/// # Example
+/// ```
+/// use quad_estimators::RegressionDerivative;
+/// // Driver setting: 3 sonar heights at 25 Hz; a climb at 0.5 m/s.
+/// let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
+/// let mut v = None;
+/// for k in 0..10 {
+///     v = d.update(1.0 + 0.5 * 0.04 * k as f32).unwrap();
+/// }
+/// approx::assert_relative_eq!(v.unwrap(), 0.5, max_relative = 1e-4);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegressionDerivative<const N: usize> {
+    sample_period_s: f32,
+    buf: [f32; N],
+    /// Index where the next sample is written (the oldest sample once the window is full).
+    head: usize,
+    /// Samples in the window, `<= N`.
+    count: usize,
+    /// Running `Σ y` and `Σ x y` over the window, `x = 0..count` oldest first.
+    sum_y: f32,
+    sum_xy: f32,
+    /// Exact sums of the samples of the current cycle of `N` arrivals.
+    fresh_y: f32,
+    fresh_xy: f32,
+    fresh_n: usize,
+}
+
+impl<const N: usize> RegressionDerivative<N> {
+    const WINDOW_OK: () = assert!(N >= 2, "the regression window needs N >= 2 samples");
+
+    /// A derivative estimator for samples `sample_period_s` seconds apart (> 0, finite).
+    ///
+    /// # Errors
+    /// [`EstimatorError::InvalidParameter`] (`sample_period_s`) if the period is not finite
+    /// and positive.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_estimators::RegressionDerivative;
+    /// assert!(RegressionDerivative::<3>::new(0.04).is_ok());
+    /// assert!(RegressionDerivative::<3>::new(0.0).is_err());
+    /// # approx::assert_relative_eq!(RegressionDerivative::<3>::new(0.04).unwrap().sample_period_s(), 0.04);
+    /// ```
+    pub fn new(sample_period_s: f32) -> Result<Self, EstimatorError> {
+        let () = Self::WINDOW_OK;
+        check_positive(sample_period_s, "sample_period_s")?;
+        Ok(Self {
+            sample_period_s,
+            buf: [0.0; N],
+            head: 0,
+            count: 0,
+            sum_y: 0.0,
+            sum_xy: 0.0,
+            fresh_y: 0.0,
+            fresh_xy: 0.0,
+            fresh_n: 0,
+        })
+    }
+
+    /// The sample period in seconds.
+    pub fn sample_period_s(&self) -> f32 {
+        self.sample_period_s
+    }
+
+    /// Empties the window (as after [`new`](Self::new)).
+    pub fn reset(&mut self) {
+        *self = Self {
+            sample_period_s: self.sample_period_s,
+            ..Self::new_unchecked()
+        };
+    }
+
+    /// Fills the window with samples lying on the line of value `value` (its newest sample) and
+    /// slope `derivative_per_s`, so the next updates continue from that estimate without a
+    /// start-up transient.
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteMeasurement`] if either argument is not finite (or the
+    /// extrapolated window overflows); the estimator is then unchanged.
+    pub fn reset_to(&mut self, value: f32, derivative_per_s: f32) -> Result<(), EstimatorError> {
+        check_meas(value)?;
+        check_meas(derivative_per_s)?;
+        let mut next = *self;
+        next.reset();
+        let step = derivative_per_s * self.sample_period_s;
+        for i in 0..N {
+            let y = value - step * (N - 1 - i) as f32;
+            check_meas(y)?;
+            next.push(y);
+        }
+        *self = next;
+        Ok(())
+    }
+
+    fn new_unchecked() -> Self {
+        Self {
+            sample_period_s: 1.0,
+            buf: [0.0; N],
+            head: 0,
+            count: 0,
+            sum_y: 0.0,
+            sum_xy: 0.0,
+            fresh_y: 0.0,
+            fresh_xy: 0.0,
+            fresh_n: 0,
+        }
+    }
+
+    /// Samples in the window (`0..=N`).
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// `true` before the first sample.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    fn push(&mut self, y: f32) {
+        if self.count < N {
+            self.sum_xy += self.count as f32 * y;
+            self.sum_y += y;
+            self.count += 1;
+        } else {
+            let old = self.buf[self.head];
+            // Shifting every x down by one: Σ x y loses Σ y of the kept samples.
+            self.sum_xy = self.sum_xy - (self.sum_y - old) + (N - 1) as f32 * y;
+            self.sum_y = self.sum_y - old + y;
+        }
+        self.buf[self.head] = y;
+        self.head = (self.head + 1) % N;
+        self.fresh_xy += self.fresh_n as f32 * y;
+        self.fresh_y += y;
+        self.fresh_n += 1;
+        if self.fresh_n == N {
+            // The window now holds exactly this cycle's samples at x = 0..N.
+            self.sum_y = self.fresh_y;
+            self.sum_xy = self.fresh_xy;
+            self.fresh_y = 0.0;
+            self.fresh_xy = 0.0;
+            self.fresh_n = 0;
+        }
+    }
+
+    /// The current derivative estimate in units per second, `None` with fewer than two samples.
+    pub fn derivative(&self) -> Option<f32> {
+        let n = self.count;
+        if n < 2 {
+            return None;
+        }
+        let nf = n as f32;
+        let sum_x = nf * (nf - 1.0) / 2.0;
+        // Σ (x - x̄)² = n (n² - 1) / 12 for x = 0..n.
+        let sxx_c = nf * (nf * nf - 1.0) / 12.0;
+        let sxy_c = self.sum_xy - sum_x * self.sum_y / nf;
+        Some(sxy_c / sxx_c / self.sample_period_s)
+    }
+
+    /// Adds sample `y` and returns the derivative (units of `y` per second), `None` until two
+    /// samples have arrived.
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteMeasurement`] if `y` is not finite;
+    /// [`EstimatorError::NonFiniteResult`] if the sums overflow. The window is then unchanged.
+    pub fn update(&mut self, y: f32) -> Result<Option<f32>, EstimatorError> {
+        check_meas(y)?;
+        let mut next = *self;
+        next.push(y);
+        let d = next.derivative();
+        if !(next.sum_y.is_finite() && next.sum_xy.is_finite() && d.is_none_or(f32::is_finite)) {
+            return Err(EstimatorError::NonFiniteResult);
+        }
+        *self = next;
+        Ok(d)
+    }
+}
+
+/// Slope of the least-squares line through the last `N` samples against their timestamps,
+/// in units per second: the variant of [`RegressionDerivative`] for jittery sampling.
+///
+/// Each sample comes with `dt`, the seconds since the previous sample; the fit regresses `y`
+/// on the accumulated sample times `x_i` (4.6 with real abscissae):
+///
+/// `k = (Σ x_i y_i - Σ x_i Σ y_i / n) / (Σ x_i² - (Σ x_i)² / n)`,
+///
+/// which does not depend on the time origin. Times are kept relative to a base that moves
+/// forward every `N` samples, so `f32` precision does not decay over long runs, and exact sums
+/// replace the running ones every `N` samples (O(1) work per sample, no drift).
+///
+/// - Very large `dt` (a dropped run of samples) is valid: the fit then spans the gap and
+///   returns the mean slope across it; the window forgets the gap after `N - 1` more samples.
+/// - `N >= 2` is checked at compile time. Size: `8 N + 64` bytes on 64-bit targets, `8 N + 52` on 32-bit.
+///
+/// # Example
+/// ```
+/// use quad_estimators::TimedRegressionDerivative;
+/// let mut d = TimedRegressionDerivative::<4>::new();
+/// let (mut t, mut v) = (0.0_f32, None);
+/// for dt in [0.04, 0.035, 0.047, 0.04, 0.038, 0.05] {
+///     t += dt;
+///     v = d.update(2.0 - 0.3 * t, dt).unwrap();
+/// }
+/// approx::assert_relative_eq!(v.unwrap(), -0.3, max_relative = 1e-3);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedRegressionDerivative<const N: usize> {
+    xs: [f32; N],
+    ys: [f32; N],
+    head: usize,
+    count: usize,
+    /// Running sums; x relative to the running base.
+    sx: f32,
+    sy: f32,
+    sxx: f32,
+    sxy: f32,
+    /// Time of the newest sample relative to the running base.
+    t_run: f32,
+    /// Exact sums of this cycle's samples; x relative to the cycle's first sample.
+    fx: f32,
+    fy: f32,
+    fxx: f32,
+    fxy: f32,
+    t_fresh: f32,
+    fresh_n: usize,
+}
+
+impl<const N: usize> Default for TimedRegressionDerivative<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> TimedRegressionDerivative<N> {
+    const WINDOW_OK: () = assert!(N >= 2, "the regression window needs N >= 2 samples");
+
+    /// An empty estimator.
+    pub fn new() -> Self {
+        let () = Self::WINDOW_OK;
+        Self {
+            xs: [0.0; N],
+            ys: [0.0; N],
+            head: 0,
+            count: 0,
+            sx: 0.0,
+            sy: 0.0,
+            sxx: 0.0,
+            sxy: 0.0,
+            t_run: 0.0,
+            fx: 0.0,
+            fy: 0.0,
+            fxx: 0.0,
+            fxy: 0.0,
+            t_fresh: 0.0,
+            fresh_n: 0,
+        }
+    }
+
+    /// Empties the window.
+    pub fn reset(&mut self) {
+        *self = Self::new();
+    }
+
+    /// Samples in the window (`0..=N`).
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// `true` before the first sample.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The current derivative estimate in units per second, `None` with fewer than two samples.
+    pub fn derivative(&self) -> Option<f32> {
+        if self.count < 2 {
+            return None;
+        }
+        let n = self.count as f32;
+        let den = self.sxx - self.sx * self.sx / n;
+        let num = self.sxy - self.sx * self.sy / n;
+        Some(num / den)
+    }
+
+    /// Adds sample `y` taken `dt_s` seconds after the previous one (for the first sample after
+    /// [`new`](Self::new)/[`reset`](Self::reset) `dt_s` is checked but otherwise unused) and
+    /// returns the derivative, `None` until two samples have arrived.
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteMeasurement`] for a non-finite `y`,
+    /// [`EstimatorError::InvalidTimeStep`] for `dt_s <= 0` or non-finite,
+    /// [`EstimatorError::NonFiniteResult`] if the fit degenerates (a `dt_s` too small to
+    /// separate the times in `f32`, or overflow). The estimator is then unchanged.
+    pub fn update(&mut self, y: f32, dt_s: f32) -> Result<Option<f32>, EstimatorError> {
+        check_meas(y)?;
+        check_dt(dt_s)?;
+        let mut n = *self;
+        let x_run = if n.count == 0 { 0.0 } else { n.t_run + dt_s };
+        let x_fresh = if n.fresh_n == 0 {
+            0.0
+        } else {
+            n.t_fresh + dt_s
+        };
+        if n.count == N {
+            // The oldest sample belongs to the previous cycle: stored relative to the running base.
+            let (xo, yo) = (n.xs[n.head], n.ys[n.head]);
+            n.sx -= xo;
+            n.sy -= yo;
+            n.sxx -= xo * xo;
+            n.sxy -= xo * yo;
+        } else {
+            n.count += 1;
+        }
+        n.sx += x_run;
+        n.sy += y;
+        n.sxx += x_run * x_run;
+        n.sxy += x_run * y;
+        n.t_run = x_run;
+        n.xs[n.head] = x_fresh;
+        n.ys[n.head] = y;
+        n.head = (n.head + 1) % N;
+        n.fx += x_fresh;
+        n.fy += y;
+        n.fxx += x_fresh * x_fresh;
+        n.fxy += x_fresh * y;
+        n.t_fresh = x_fresh;
+        n.fresh_n += 1;
+        if n.fresh_n == N {
+            // The window holds exactly this cycle's samples: adopt the exact sums and base.
+            n.sx = n.fx;
+            n.sy = n.fy;
+            n.sxx = n.fxx;
+            n.sxy = n.fxy;
+            n.t_run = n.t_fresh;
+            n.fx = 0.0;
+            n.fy = 0.0;
+            n.fxx = 0.0;
+            n.fxy = 0.0;
+            n.t_fresh = 0.0;
+            n.fresh_n = 0;
+        }
+        let d = n.derivative();
+        let sums_ok = [n.sx, n.sy, n.sxx, n.sxy, n.t_run, n.t_fresh]
+            .iter()
+            .all(|v| v.is_finite());
+        if !sums_ok || !d.is_none_or(f32::is_finite) {
+            return Err(EstimatorError::NonFiniteResult);
+        }
+        *self = n;
+        Ok(d)
+    }
+}

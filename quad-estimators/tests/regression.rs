@@ -1,0 +1,185 @@
+//! Linear-regression derivative (4.5, 4.6): exact on ramps for any N and dt, units per second.
+
+use approx::assert_relative_eq;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+use quad_estimators::{RegressionDerivative, TimedRegressionDerivative};
+
+fn cfg() -> Config {
+    Config {
+        cases: 96,
+        rng_seed: RngSeed::Fixed(0x4e5f),
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+/// f32 rounding bound for the slope of a window of values up to `ymax`: the centred sum
+/// `Σxy - Σx Σy / n` carries an absolute error of a few `eps * n² * ymax`, divided by
+/// `Σ(x - x̄)² = n (n² - 1)/12` and by `T`. 64 covers the constants with margin; the
+/// comparison is also allowed 1e-5 relative to the slope itself.
+fn tol(ymax: f32, n: usize, t: f32) -> f32 {
+    64.0 * f32::EPSILON * ymax * 12.0 / n as f32 / t
+}
+
+macro_rules! ramp_exact_for {
+    ($name:ident, $n:literal) => {
+        proptest! {
+            #![proptest_config(cfg())]
+            #[test]
+            fn $name(slope in -10.0_f32..10.0, y0 in -10.0_f32..10.0, t in 0.001_f32..0.5, len in 1_usize..60) {
+                let mut d = RegressionDerivative::<$n>::new(t).unwrap();
+                let mut ymax = 0.0_f32;
+                for k in 0..len {
+                    let y = y0 + slope * t * k as f32;
+                    ymax = ymax.max(y.abs());
+                    let v = d.update(y).unwrap();
+                    if k == 0 {
+                        prop_assert!(v.is_none());
+                    } else {
+                        // Exact least-squares slope of points on a line, for any partial or full window.
+                        let v = v.unwrap();
+                        let n = (k + 1).min($n);
+                        prop_assert!((v - slope).abs() <= tol(ymax, n, t) + 1e-5 * slope.abs(),
+                            "N = {}, k = {k}: {v} vs {slope}", $n);
+                    }
+                }
+            }
+        }
+    };
+}
+
+ramp_exact_for!(ramp_exact_n2, 2);
+ramp_exact_for!(ramp_exact_n3, 3);
+ramp_exact_for!(ramp_exact_n4, 4);
+ramp_exact_for!(ramp_exact_n7, 7);
+ramp_exact_for!(ramp_exact_n16, 16);
+
+proptest! {
+    #![proptest_config(cfg())]
+
+    /// Timestamp regression: exact on ramps whatever the jitter.
+    #[test]
+    fn timed_ramp_exact_under_jitter(slope in -5.0_f32..5.0, y0 in -5.0_f32..5.0,
+                                     dts in proptest::collection::vec(0.002_f32..0.2, 2..80)) {
+        let mut d = TimedRegressionDerivative::<5>::new();
+        let (mut t, mut ymax) = (0.0_f32, 0.0_f32);
+        let mut tmax_window = 0.0_f32;
+        for (k, &dt) in dts.iter().enumerate() {
+            if k > 0 { t += dt; }
+            let y = y0 + slope * t;
+            ymax = ymax.max(y.abs());
+            tmax_window = tmax_window.max(dt);
+            let v = d.update(y, dt).unwrap();
+            if k > 0 {
+                let v = v.unwrap();
+                // Sample times are rounded in f32 relative to a base at most 2N samples back,
+                // and the dt's themselves are exact; the bound is as for the uniform case with
+                // the smallest spacing.
+                let dtmin = dts[..=k].iter().copied().fold(f32::INFINITY, f32::min);
+                prop_assert!((v - slope).abs() <= 4.0 * tol(ymax, 2, dtmin) + 1e-4 * slope.abs(),
+                    "k = {k}: {v} vs {slope}");
+            }
+        }
+    }
+
+    /// With constant dt the timed variant equals the uniform one.
+    #[test]
+    fn timed_equals_uniform_at_constant_dt(ys in proptest::collection::vec(-3.0_f32..3.0, 3..50), t in 0.01_f32..0.1) {
+        let mut u = RegressionDerivative::<4>::new(t).unwrap();
+        let mut w = TimedRegressionDerivative::<4>::new();
+        for &y in &ys {
+            let a = u.update(y).unwrap();
+            let b = w.update(y, t).unwrap();
+            match (a, b) {
+                (None, None) => {}
+                (Some(a), Some(b)) => prop_assert!((a - b).abs() <= tol(3.0, 2, t) * 4.0, "{a} vs {b}"),
+                _ => prop_assert!(false, "readiness differs"),
+            }
+        }
+    }
+}
+
+/// An independent O(N) least-squares fit, 4.6 literally, in f64.
+fn ls_slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let (sx, sy) = (x.iter().sum::<f64>(), y.iter().sum::<f64>());
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| a * b).sum();
+    let sxx: f64 = x.iter().map(|a| a * a).sum();
+    (n * sxy - sx * sy) / (n * sxx - sx * sx)
+}
+
+/// The driver's vertical speed: slope per sample over the last 3 heights (x = 0, 1, 2) times
+/// 25 Hz. Ours, with T = 0.04 s, must give the same number (per second, i.e. the pseudo-code's
+/// `* T` is a slip: it would give 0.0016 times this).
+#[test]
+fn matches_driver_three_sample_slope_times_25_hz() {
+    let heights = [0.80_f32, 0.83, 0.85, 0.91, 0.90, 0.97, 1.02, 0.99, 1.05];
+    let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
+    for k in 0..heights.len() {
+        let v = d.update(heights[k]).unwrap();
+        if k >= 2 {
+            let y: Vec<f64> = heights[k - 2..=k].iter().map(|&h| h as f64).collect();
+            let driver = ls_slope(&[0.0, 1.0, 2.0], &y) * 25.0;
+            assert_relative_eq!(v.unwrap() as f64, driver, epsilon = 1e-5);
+        }
+    }
+}
+
+/// Against the independent fit on random data, full and partial windows, long run: the
+/// running sums do not drift (they are replaced by exact sums every N samples).
+#[test]
+fn no_drift_over_a_long_run() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    let mut d = RegressionDerivative::<5>::new(0.04).unwrap();
+    let mut w = TimedRegressionDerivative::<5>::new();
+    let mut hist: Vec<f32> = Vec::new();
+    for k in 0..200_000 {
+        // Large values with small variations: the worst case for cancellation and drift.
+        let y = 100.0 + rng.random_range(-1.0_f32..1.0);
+        hist.push(y);
+        let v = d.update(y).unwrap();
+        let vt = w.update(y, 0.04).unwrap();
+        if k % 997 == 0 && k >= 4 {
+            let ys: Vec<f64> = hist[hist.len() - 5..].iter().map(|&h| h as f64).collect();
+            let want = ls_slope(&[0.0, 1.0, 2.0, 3.0, 4.0], &ys) / 0.04;
+            // tol(): values up to 101, N = 5, T = 0.04 (about 0.6 units/s at f32) -- the
+            // slopes themselves are up to ~25 units/s.
+            assert!(
+                (v.unwrap() as f64 - want).abs() <= tol(101.0, 5, 0.04) as f64,
+                "k = {k}: {v:?} vs {want}"
+            );
+            assert!(
+                (vt.unwrap() as f64 - want).abs() <= 4.0 * tol(101.0, 5, 0.04) as f64,
+                "k = {k}: {vt:?} vs {want}"
+            );
+        }
+    }
+    // Finally a constant: the slope is zero to rounding.
+    for _ in 0..10 {
+        d.update(100.0).unwrap();
+    }
+    assert!(
+        d.derivative().unwrap().abs() <= 1e-3,
+        "{:?}",
+        d.derivative()
+    );
+}
+
+#[test]
+fn reset_to_continues_a_line() {
+    let mut d = RegressionDerivative::<4>::new(0.04).unwrap();
+    d.reset_to(1.0, -0.5).unwrap();
+    assert_relative_eq!(d.derivative().unwrap(), -0.5, max_relative = 1e-5);
+    let v = d.update(1.0 - 0.5 * 0.04).unwrap().unwrap();
+    assert_relative_eq!(v, -0.5, max_relative = 1e-4);
+}
+
+#[test]
+fn large_dt_gives_mean_slope_across_gap() {
+    let mut w = TimedRegressionDerivative::<2>::new();
+    w.update(0.0, 0.04).unwrap();
+    let v = w.update(5.0, 1000.0).unwrap().unwrap();
+    assert_relative_eq!(v, 0.005, max_relative = 1e-6);
+}

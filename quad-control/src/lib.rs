@@ -9,7 +9,35 @@
 #![forbid(unsafe_code)]
 
 #[cfg(not(any(feature = "std", feature = "libm")))]
-compile_error!("quad-control needs its `std` feature (default) or its `libm` feature for floating-point math");
+compile_error!(
+    "quad-control needs its `std` feature (default) or its `libm` feature for floating-point math"
+);
 
 #[cfg(feature = "std")]
 extern crate std;
+
+mod allocation;
+mod flight;
+mod global;
+mod local;
+mod mixer;
+mod pid;
+mod throttle;
+mod util;
+
+pub use allocation::PhysicalAllocator;
+pub use flight::{
+    AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightError, FlightMode,
+    FlightOutput, ImuSample, PWM_FULL_SCALE, PositionFilterKind, PositionFix, Rejected, SetPoints,
+};
+pub use global::{GlobalConfig, GlobalController, GlobalError, PositionEstimate, TiltReference};
+pub use local::{
+    LocalConfig, LocalController, LocalDesign, LocalError, LocalEstimate, LocalSetpoint,
+    LoopDesign, MIN_FLYING_COMMAND, Mixing,
+};
+pub use throttle::{tilt_compensation_speed, tilt_compensation_thrust};
+
+pub use mixer::{
+    ChannelCommand, ChannelLimits, MixError, MixOutput, MotorLimits, RpmMixer, mix_rpm, unmix_rpm,
+};
+pub use pid::{AntiWindup, DerivativeMode, Limit, Pid, PidConfig, PidError, PidInput};

@@ -1,0 +1,1107 @@
+//! `FlightController`: the per-sample composition (estimators, PIDs, mixer) that the simulator,
+//! the Rust user and the C ABI all call.
+
+use core::fmt;
+
+#[allow(
+    unused_imports,
+    reason = "Float is needed for the libm build, std has inherent methods"
+)]
+use num_traits::Float;
+
+use quad_dynamics::MotorMap;
+use quad_estimators::{
+    AccelTilt, AngleBiasKalman, AngleBiasKalmanConfig, AngleEstimator, AngleFilter, ArDroneKalman,
+    ArDroneKalmanConfig, ComplementaryFilter, EstimatorError, HighPassGyroIntegrator,
+    LowPassPositionFilter, PositionComplementaryConfig, PositionComplementaryFilter,
+    PositionKalman, PositionKalmanConfig, PositionVelocity, RegressionDerivative,
+    horizontal_acceleration,
+};
+
+use crate::global::{GlobalConfig, GlobalController, GlobalError, PositionEstimate, TiltReference};
+use crate::local::{
+    LocalConfig, LocalController, LocalError, LocalEstimate, LocalSetpoint, MIN_FLYING_COMMAND,
+};
+use crate::mixer::{ChannelCommand, ChannelLimits};
+use crate::util::{all_finite, wrap_pi};
+
+/// Largest accepted gyro rate magnitude, rad/s (the AR.Drone's gyro reads +-2000 deg/s = 35 rad/s).
+const MAX_GYRO_RAD_S: f32 = 100.0;
+/// Largest accepted accelerometer magnitude per axis, G.
+const MAX_ACCEL_G: f32 = 100.0;
+/// Largest accepted height magnitude, m (the sonar reads up to about 6 m).
+const MAX_HEIGHT_M: f32 = 100.0;
+
+/// Full scale of the motor board's 9-bit PWM command.
+pub const PWM_FULL_SCALE: u16 = 511;
+
+/// Which filter estimates roll and pitch (thesis 4.2; one instance per axis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum AttitudeEstimator {
+    /// Gyro through a high-pass and an integrator (4.7-4.9), time constant in s: what the thesis
+    /// flew. Uses no accelerometer.
+    HighPass {
+        /// Time constant tau, s, > 0.
+        time_constant_s: f32,
+    },
+    /// Complementary filter (4.12, 4.13), time constant in s.
+    Complementary {
+        /// Time constant tau, s, > 0.
+        time_constant_s: f32,
+    },
+    /// Textbook angle/bias Kalman filter (4.16-4.24).
+    Kalman(AngleBiasKalmanConfig),
+    /// The driver's angle/bias Kalman recurrences.
+    DriverKalman(ArDroneKalmanConfig),
+}
+
+/// Which filter estimates the horizontal position and velocity from the fixes (thesis 4.4;
+/// one instance per earth axis, updated at each fix with the time since the previous one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum PositionFilterKind {
+    /// First-order low-pass on position and velocity (4.27-4.30): what the thesis flew.
+    LowPass {
+        /// Position time constant tau_1, s, > 0.
+        position_time_constant_s: f32,
+        /// Velocity time constant tau_2, s, > 0.
+        velocity_time_constant_s: f32,
+    },
+    /// Complementary filter with the tilt-derived acceleration (4.31-4.34, figure 4.11).
+    Complementary(PositionComplementaryConfig),
+    /// Position/velocity Kalman filter with the tilt-derived acceleration (4.35-4.37).
+    Kalman(PositionKalmanConfig),
+}
+
+/// Everything [`FlightController::new`] needs, with the thesis' AR.Drone values in
+/// [`FlightConfig::ardrone`] (also `Default`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightConfig {
+    /// Height and attitude loops and the mixer.
+    pub local: LocalConfig,
+    /// Position loop.
+    pub global: GlobalConfig,
+    /// Roll/pitch filter.
+    pub attitude_estimator: AttitudeEstimator,
+    /// Position filter.
+    pub position_filter: PositionFilterKind,
+    /// Nominal sample period, s (5 ms: the navboard's 200 Hz). Filters precompute their
+    /// coefficients for it, and the failsafe counts time in it.
+    pub nominal_dt_s: f32,
+    /// Period of the altimeter's new heights, s (40 ms: 25 Hz), for the regression derivative.
+    pub height_period_s: f32,
+    /// Samples with `dt_s` outside `[dt_min_s, dt_max_s]` are rejected. `dt_min_s > 0`.
+    pub dt_min_s: f32,
+    /// Largest accepted `dt_s`, s (default 0.1 s).
+    pub dt_max_s: f32,
+    /// Roll and pitch set points are clamped to this, rad (the driver: 12 degrees).
+    pub max_tilt_setpoint_rad: f32,
+    /// Positive height set points are clamped to `[height_min_m, height_max_m]` (the driver:
+    /// 40..600 cm).
+    pub height_min_m: f32,
+    /// See `height_min_m`.
+    pub height_max_m: f32,
+    /// Motor command map (counts 0..511 to motor shaft speed).
+    pub motor_map: MotorMap<f32>,
+    /// First command of the take-off ramp, counts (about 0xff for a reliable spin-up).
+    pub spin_up_command: f32,
+    /// Duration of the take-off ramp from `spin_up_command` to the hover speed, s.
+    pub takeoff_ramp_s: f32,
+    /// Fastest rise of the internal height reference, m/s (take-off and set-point steps up).
+    pub climb_rate_m_s: f32,
+    /// Fastest fall of the internal height reference, m/s (landing and set-point steps down).
+    pub descent_rate_m_s: f32,
+    /// While landing, the motors stop once the height estimate is below this, m (the sonar is
+    /// not valid below about 0.26 m).
+    pub landing_cutoff_m: f32,
+    /// After this many rejected samples in a row while the motors run, the failsafe starts.
+    pub failsafe_after_rejected: u32,
+    /// Failsafe descent: all four motors at the speed that gives this fraction of the hover
+    /// thrust (speed `sqrt(fraction) * hover`), in (0, 1].
+    pub failsafe_thrust_fraction: f32,
+    /// Failsafe descent duration, s (counted in `nominal_dt_s` per rejected sample), then motors
+    /// off.
+    pub failsafe_descent_s: f32,
+    /// A position set point is flown only while the last fix is younger than this, s; otherwise
+    /// the tilt references are zero (hold level).
+    pub fix_timeout_s: f32,
+}
+
+impl FlightConfig {
+    /// The thesis' AR.Drone 1: [`LocalConfig::ardrone`], [`GlobalConfig::ardrone`], the
+    /// high-pass gyro integrator with tau = 2 s (the filter the thesis flew), the low-pass position
+    /// filter (tau_1 = 0.1 s, tau_2 = 0.3 s), 200 Hz samples, 25 Hz heights, dt accepted in
+    /// [0.1 ms, 100 ms], 12 degree tilt and 0.4..6 m height set points (the driver's limits),
+    /// spin-up at 255 counts ramping to hover in 1 s, climb 0.5 m/s, descent 0.3 m/s, landing
+    /// cut-off 0.3 m, failsafe after 40 rejected samples (0.2 s) with 90 % hover thrust for
+    /// 3 s, fix timeout 0.5 s.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_control::FlightConfig;
+    /// assert!(FlightConfig::ardrone().validate().is_ok());
+    /// ```
+    #[must_use]
+    pub fn ardrone() -> Self {
+        Self {
+            local: LocalConfig::ardrone(),
+            global: GlobalConfig::ardrone(),
+            attitude_estimator: AttitudeEstimator::HighPass {
+                time_constant_s: 2.0,
+            },
+            position_filter: PositionFilterKind::LowPass {
+                position_time_constant_s: 0.05,
+                velocity_time_constant_s: 0.1,
+            },
+            nominal_dt_s: 0.005,
+            height_period_s: 0.04,
+            dt_min_s: 1e-4,
+            dt_max_s: 0.1,
+            max_tilt_setpoint_rad: 12.0f32.to_radians(),
+            height_min_m: 0.4,
+            height_max_m: 6.0,
+            motor_map: MotorMap::thesis(),
+            spin_up_command: 255.0,
+            takeoff_ramp_s: 1.0,
+            climb_rate_m_s: 0.5,
+            descent_rate_m_s: 0.3,
+            landing_cutoff_m: 0.3,
+            failsafe_after_rejected: 40,
+            failsafe_thrust_fraction: 0.9,
+            failsafe_descent_s: 3.0,
+            fix_timeout_s: 0.5,
+        }
+    }
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`FlightError::InvalidConfig`] naming the field, or the nested error.
+    pub fn validate(&self) -> Result<(), FlightError> {
+        self.local.validate().map_err(FlightError::Local)?;
+        self.global.validate().map_err(FlightError::Global)?;
+        self.motor_map
+            .validate()
+            .map_err(|_| FlightError::InvalidConfig { field: "motor_map" })?;
+        let pos = |x: f32| x.is_finite() && x > 0.0;
+        let bad = |field| Err(FlightError::InvalidConfig { field });
+        let checks: [(bool, &'static str); 14] = [
+            (pos(self.nominal_dt_s), "nominal_dt_s"),
+            (pos(self.height_period_s), "height_period_s"),
+            (pos(self.dt_min_s), "dt_min_s"),
+            (
+                pos(self.dt_max_s) && self.dt_max_s >= self.dt_min_s,
+                "dt_max_s",
+            ),
+            (
+                pos(self.max_tilt_setpoint_rad) && self.max_tilt_setpoint_rad <= 1.2,
+                "max_tilt_setpoint_rad",
+            ),
+            (pos(self.height_min_m), "height_min_m"),
+            (
+                pos(self.height_max_m) && self.height_max_m >= self.height_min_m,
+                "height_max_m",
+            ),
+            (
+                self.spin_up_command.is_finite()
+                    && self.spin_up_command >= MIN_FLYING_COMMAND
+                    && self.spin_up_command <= f32::from(PWM_FULL_SCALE),
+                "spin_up_command",
+            ),
+            (pos(self.takeoff_ramp_s), "takeoff_ramp_s"),
+            (pos(self.climb_rate_m_s), "climb_rate_m_s"),
+            (pos(self.descent_rate_m_s), "descent_rate_m_s"),
+            (
+                self.landing_cutoff_m.is_finite() && self.landing_cutoff_m >= 0.0,
+                "landing_cutoff_m",
+            ),
+            (
+                pos(self.failsafe_thrust_fraction) && self.failsafe_thrust_fraction <= 1.0,
+                "failsafe_thrust_fraction",
+            ),
+            (
+                self.failsafe_descent_s.is_finite()
+                    && self.failsafe_descent_s >= 0.0
+                    && pos(self.fix_timeout_s),
+                "failsafe_descent_s",
+            ),
+        ];
+        for (ok, field) in checks {
+            if !ok {
+                return bad(field);
+            }
+        }
+        if self.failsafe_after_rejected == 0 {
+            return bad("failsafe_after_rejected");
+        }
+        Ok(())
+    }
+}
+
+impl Default for FlightConfig {
+    fn default() -> Self {
+        Self::ardrone()
+    }
+}
+
+/// One calibrated navboard sample, in SI units except the accelerometer (G, as the AR.Drone 1
+/// driver reports it). Body frame x forward, y left, z up.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ImuSample {
+    /// Gyro (p, q, r): roll right +, pitch nose-down +, yaw left +, rad/s.
+    pub gyro_rad_s: [f32; 3],
+    /// Accelerometer specific force (x, y, z), G (`z = +1` when level). For the AR.Drone 2
+    /// (m/s^2, z about -9.81 when level) divide by -9.81 first.
+    pub accel_g: [f32; 3],
+    /// Altimeter height above ground, m (the driver's cm / 100).
+    pub height_m: f32,
+    /// `true` when `height_m` is a new altimeter reading (the driver's `h_meas`).
+    pub new_height: bool,
+    /// Time since the previous sample, s.
+    pub dt_s: f32,
+}
+
+/// A horizontal position fix (camera, Kinect) in the earth frame, m.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PositionFix {
+    /// Earth x, m.
+    pub x_m: f32,
+    /// Earth y, m.
+    pub y_m: f32,
+}
+
+/// The set points of one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SetPoints {
+    /// Height above ground, m. `<= 0` means motors off (as in the driver): from the ground the
+    /// motors stay off; in flight the controller lands first (controlled descent). Positive
+    /// values are clamped to `[height_min_m, height_max_m]`.
+    pub height_m: f32,
+    /// Roll, rad (right side down +), clamped to `max_tilt_setpoint_rad`. Ignored while a
+    /// position set point is flown.
+    pub roll_rad: f32,
+    /// Pitch, rad (nose down +), clamped likewise; ignored while a position set point is flown.
+    pub pitch_rad: f32,
+    /// Yaw, rad (counter-clockwise from above +), absolute.
+    pub yaw_rad: f32,
+    /// Earth-frame position set point (x, y in m): when `Some`, the global loop commands roll and
+    /// pitch at the rate of the position fixes.
+    pub position_m: Option<[f32; 2]>,
+}
+
+/// What the controller is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum FlightMode {
+    /// Motors stopped (command 0); estimators run.
+    #[default]
+    MotorsOff,
+    /// Take-off ramp: thrust ramps open loop from the spin-up command to hover while the
+    /// attitude loops run; then hands over bumplessly to [`FlightMode::Flying`].
+    TakeOff,
+    /// Closed loop on all four channels.
+    Flying,
+    /// Controlled descent at `descent_rate_m_s`, then motors off below `landing_cutoff_m`.
+    Landing,
+    /// Too many rejected samples: open-loop descent at a fixed fraction of hover thrust for
+    /// `failsafe_descent_s`, then motors off. A valid sample switches to a closed-loop
+    /// [`FlightMode::Landing`] that positive height set points do not interrupt; after a
+    /// failsafe, a new take-off needs a height set point `<= 0` first.
+    Failsafe,
+}
+
+/// The state estimate, as telemetry.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Estimate {
+    /// Roll, rad.
+    pub roll_rad: f32,
+    /// Pitch, rad.
+    pub pitch_rad: f32,
+    /// Yaw, rad, wrapped to (-pi, pi].
+    pub yaw_rad: f32,
+    /// Body rates (gyro), rad/s.
+    pub body_rate_rad_s: [f32; 3],
+    /// Height, m (last altimeter reading).
+    pub height_m: f32,
+    /// Vertical speed from the regression over the last 3 heights, m/s.
+    pub vertical_speed_m_s: f32,
+    /// Filtered horizontal position and velocity (earth frame).
+    pub position: PositionEstimate,
+    /// Time since the last accepted position fix, s (infinite before the first).
+    pub fix_age_s: f32,
+}
+
+/// The result of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlightOutput {
+    /// Motor commands as fractions 0..1 of full scale (the driver's threaded wrapper format,
+    /// `pwm = fraction * 511`), motors front-left, front-right, rear-right, rear-left.
+    pub motor_fraction: [f32; 4],
+    /// Motor commands as 9-bit PWM counts 0..511, same order (`round(fraction * 511)`).
+    pub motor_pwm: [u16; 4],
+    /// Commanded motor shaft speeds, rad/s (0 when off), same order.
+    pub motor_speed_rad_s: [f32; 4],
+    /// Mode after this step.
+    pub mode: FlightMode,
+    /// Estimates after this step.
+    pub estimate: Estimate,
+    /// Which mixer channels were limited in the last closed-loop step.
+    pub limits: ChannelLimits,
+    /// `true` if a position fix came with this sample but was not finite and was dropped (the
+    /// rest of the sample was used).
+    pub fix_rejected: bool,
+    /// Rejected samples in a row, up to and including this one (0 after an accepted sample).
+    pub rejected_in_a_row: u32,
+}
+
+/// Why a sample (or a configuration) was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FlightError {
+    /// A configuration field is out of range.
+    InvalidConfig {
+        /// The field's name.
+        field: &'static str,
+    },
+    /// The local controller's configuration or step failed.
+    Local(LocalError),
+    /// The global controller's configuration or step failed.
+    Global(GlobalError),
+    /// An estimator rejected its configuration or the sample.
+    Estimator(EstimatorError),
+    /// A gyro, accelerometer or height value is NaN or infinite.
+    NonFiniteSample,
+    /// `dt_s` is outside `[dt_min_s, dt_max_s]` (or NaN).
+    DtOutOfRange,
+    /// A sample value is outside what the sensors can report: |gyro| > 100 rad/s,
+    /// |accelerometer| > 100 G, or |height| > 100 m.
+    SampleOutOfRange,
+    /// A set point is NaN or infinite.
+    NonFiniteSetPoint,
+}
+
+impl fmt::Display for FlightError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FlightError::InvalidConfig { field } => {
+                write!(f, "invalid flight configuration: `{field}`")
+            }
+            FlightError::Local(e) => write!(f, "local controller: {e}"),
+            FlightError::Global(e) => write!(f, "global controller: {e}"),
+            FlightError::Estimator(e) => write!(f, "estimator: {e}"),
+            FlightError::NonFiniteSample => f.write_str("sample has a NaN or infinite value"),
+            FlightError::DtOutOfRange => f.write_str("sample dt is outside the accepted range"),
+            FlightError::SampleOutOfRange => {
+                f.write_str("sample value is outside the physical range of the sensors")
+            }
+            FlightError::NonFiniteSetPoint => f.write_str("set point is NaN or infinite"),
+        }
+    }
+}
+
+impl core::error::Error for FlightError {}
+
+/// A rejected step: why, and what to send to the motors anyway.
+///
+/// `output` holds the last valid motor command (unchanged estimates, `rejected_in_a_row`
+/// counted up) until `failsafe_after_rejected` samples in a row were rejected while the motors
+/// ran; from then on it holds the failsafe descent command, and after `failsafe_descent_s` zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rejected {
+    /// Why the sample was rejected.
+    pub error: FlightError,
+    /// What to send to the motors.
+    pub output: FlightOutput,
+}
+
+impl fmt::Display for Rejected {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "sample rejected ({} in a row): {}",
+            self.output.rejected_in_a_row, self.error
+        )
+    }
+}
+
+impl core::error::Error for Rejected {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        Some(&self.error)
+    }
+}
+
+/// The scalars of [`FlightConfig`] the step needs (the loops keep their own configuration).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Settings {
+    nominal_dt_s: f32,
+    dt_min_s: f32,
+    dt_max_s: f32,
+    max_tilt_setpoint_rad: f32,
+    height_min_m: f32,
+    height_max_m: f32,
+    motor_map: MotorMap<f32>,
+    spin_up_command: f32,
+    takeoff_ramp_s: f32,
+    climb_rate_m_s: f32,
+    descent_rate_m_s: f32,
+    landing_cutoff_m: f32,
+    failsafe_after_rejected: u32,
+    failsafe_thrust_fraction: f32,
+    failsafe_descent_s: f32,
+    fix_timeout_s: f32,
+    gravity_m_s2: f32,
+    /// The motor map as `counts = command_min + (speed - speed_at_min) * counts_per_rad_s`,
+    /// derived once from [`MotorMap`] (whose checked functions validate on every call).
+    speed_at_min_rad_s: f32,
+    counts_per_rad_s: f32,
+    /// Motor speed of `spin_up_command`, rad/s.
+    spin_up_speed_rad_s: f32,
+}
+
+impl Settings {
+    fn of(c: &FlightConfig) -> Self {
+        Self {
+            nominal_dt_s: c.nominal_dt_s,
+            dt_min_s: c.dt_min_s,
+            dt_max_s: c.dt_max_s,
+            max_tilt_setpoint_rad: c.max_tilt_setpoint_rad,
+            height_min_m: c.height_min_m,
+            height_max_m: c.height_max_m,
+            motor_map: c.motor_map,
+            spin_up_command: c.spin_up_command,
+            takeoff_ramp_s: c.takeoff_ramp_s,
+            climb_rate_m_s: c.climb_rate_m_s,
+            descent_rate_m_s: c.descent_rate_m_s,
+            landing_cutoff_m: c.landing_cutoff_m,
+            failsafe_after_rejected: c.failsafe_after_rejected,
+            failsafe_thrust_fraction: c.failsafe_thrust_fraction,
+            failsafe_descent_s: c.failsafe_descent_s,
+            fix_timeout_s: c.fix_timeout_s,
+            gravity_m_s2: c.global.gravity_m_s2,
+            speed_at_min_rad_s: 0.0,
+            counts_per_rad_s: 0.0,
+            spin_up_speed_rad_s: 0.0,
+        }
+    }
+
+    /// With the motor map's linear coefficients derived.
+    fn with_motor_map(mut self) -> Result<Self, FlightError> {
+        let m = self.motor_map;
+        let bad = |_| FlightError::InvalidConfig { field: "motor_map" };
+        let lo = m
+            .motor_speed_rad_s_from_command(m.command_min)
+            .map_err(bad)?;
+        let hi = m
+            .motor_speed_rad_s_from_command(m.command_max)
+            .map_err(bad)?;
+        self.speed_at_min_rad_s = lo;
+        self.counts_per_rad_s = (m.command_max - m.command_min) / (hi - lo);
+        self.spin_up_speed_rad_s = m
+            .saturating_motor_speed_rad_s_from_command(self.spin_up_command)
+            .map_err(bad)?
+            .0;
+        Ok(self)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PositionFilter {
+    LowPass([LowPassPositionFilter; 2]),
+    Complementary([PositionComplementaryFilter; 2]),
+    Kalman([PositionKalman; 2]),
+}
+
+impl PositionFilter {
+    fn new(kind: &PositionFilterKind) -> Result<Self, EstimatorError> {
+        Ok(match *kind {
+            PositionFilterKind::LowPass {
+                position_time_constant_s,
+                velocity_time_constant_s,
+            } => {
+                let f =
+                    LowPassPositionFilter::new(position_time_constant_s, velocity_time_constant_s)?;
+                PositionFilter::LowPass([f; 2])
+            }
+            PositionFilterKind::Complementary(c) => {
+                PositionFilter::Complementary([PositionComplementaryFilter::new(c)?; 2])
+            }
+            PositionFilterKind::Kalman(c) => PositionFilter::Kalman([PositionKalman::new(c)?; 2]),
+        })
+    }
+
+    fn update(&mut self, fix: [f32; 2], accel: [f32; 2], dt_s: f32) -> Result<(), EstimatorError> {
+        let mut next = *self;
+        match &mut next {
+            PositionFilter::LowPass(f) => {
+                f[0].update(fix[0], dt_s)?;
+                f[1].update(fix[1], dt_s)?;
+            }
+            PositionFilter::Complementary(f) => {
+                f[0].update(fix[0], accel[0], dt_s)?;
+                f[1].update(fix[1], accel[1], dt_s)?;
+            }
+            PositionFilter::Kalman(f) => {
+                f[0].update(fix[0], accel[0], dt_s)?;
+                f[1].update(fix[1], accel[1], dt_s)?;
+            }
+        }
+        *self = next;
+        Ok(())
+    }
+
+    /// Back to the estimate of `new` (zero, with the configured initial uncertainty).
+    fn reset(&mut self) {
+        let zero = PositionVelocity::default();
+        match self {
+            PositionFilter::LowPass(f) => f.iter_mut().for_each(|f| {
+                let _ = f.reset(zero);
+            }),
+            PositionFilter::Complementary(f) => f.iter_mut().for_each(|f| {
+                let _ = f.reset(zero);
+            }),
+            PositionFilter::Kalman(f) => f.iter_mut().for_each(|f| {
+                let c = *f.config();
+                let _ = f.reset(zero, c.initial_position_std_m, c.initial_velocity_std_m_s);
+            }),
+        }
+    }
+
+    fn estimate(&self) -> PositionEstimate {
+        let [x, y]: [PositionVelocity; 2] = match self {
+            PositionFilter::LowPass(f) => [f[0].estimate(), f[1].estimate()],
+            PositionFilter::Complementary(f) => [f[0].estimate(), f[1].estimate()],
+            PositionFilter::Kalman(f) => [f[0].estimate(), f[1].estimate()],
+        };
+        PositionEstimate {
+            x_m: x.position_m,
+            y_m: y.position_m,
+            vx_m_s: x.velocity_m_s,
+            vy_m_s: y.velocity_m_s,
+        }
+    }
+}
+
+/// The per-sample flight controller: estimators, the global and local loops, and the mixer.
+///
+/// Per accepted sample ([`FlightController::step`]):
+/// 1. roll and pitch filters (configured [`AttitudeEstimator`]) with the Euler rates of the gyro
+///    (eq. 2.8 at the previous estimate) and the accelerometer tilt (4.10, 4.11); yaw integrates
+///    its Euler rate, wrapped;
+/// 2. on a new height: the height and its regression derivative (3 samples, 4.6);
+/// 3. on a position fix: the position filter (time since the last fix), then, if a position set
+///    point is given, the global loop ([`GlobalController`]) at the rate of the fixes;
+/// 4. the local loop and the mixer ([`LocalController`]) according to the [`FlightMode`];
+/// 5. motor speeds to commands through the motor map (0..1 and 0..511).
+///
+/// A rejected sample changes nothing but the rejected-sample counter (and, past
+/// `failsafe_after_rejected`, the failsafe timer): see [`Rejected`].
+///
+/// Size: see the crate README (under 1 KiB; a test checks it). No heap, no globals: any number
+/// of controllers can run side by side.
+///
+/// # Example
+/// ```
+/// use quad_control::{FlightConfig, FlightController, FlightMode, ImuSample, SetPoints};
+/// let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+/// let level = ImuSample { accel_g: [0.0, 0.0, 1.0], height_m: 0.3, new_height: true, dt_s: 0.005,
+///                         ..ImuSample::default() };
+/// // Height set point 0: motors off.
+/// let out = fc.step(&level, &SetPoints::default(), None).unwrap();
+/// assert_eq!(out.mode, FlightMode::MotorsOff);
+/// assert_eq!(out.motor_pwm, [0; 4]);
+/// // A height set point starts the take-off ramp at the spin-up command.
+/// let sp = SetPoints { height_m: 1.0, ..SetPoints::default() };
+/// let out = fc.step(&level, &sp, None).unwrap();
+/// assert_eq!(out.mode, FlightMode::TakeOff);
+/// assert!(out.motor_pwm.iter().all(|&p| (250..=262).contains(&p)));
+/// approx::assert_relative_eq!(out.motor_fraction[0] * 511.0, out.motor_pwm[0] as f32, epsilon = 0.5);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightController {
+    config: Settings,
+    local: LocalController,
+    global: GlobalController,
+    roll: AngleFilter,
+    pitch: AngleFilter,
+    yaw_rad: f32,
+    vertical_speed: RegressionDerivative<3>,
+    height_m: f32,
+    vertical_speed_m_s: f32,
+    body_rate: [f32; 3],
+    position: PositionFilter,
+    fix_age_s: f32,
+    tilt_reference: TiltReference,
+    height_reference_m: f32,
+    mode: FlightMode,
+    /// Take-off ramp progress 0..1, or failsafe time elapsed (s).
+    timer: f32,
+    rejected: u32,
+    motor_speed: [f32; 4],
+    limits: ChannelLimits,
+    /// Set by a failsafe: land, and take off again only after a height set point <= 0.
+    failsafe_latched: bool,
+}
+
+impl FlightController {
+    /// A controller with motors off and every estimator at rest.
+    ///
+    /// # Errors
+    /// As [`FlightConfig::validate`], and [`FlightError::Estimator`] for a rejected filter
+    /// parameter.
+    pub fn new(config: FlightConfig) -> Result<Self, FlightError> {
+        config.validate()?;
+        let est = FlightError::Estimator;
+        let dt = config.nominal_dt_s;
+        let angle = match config.attitude_estimator {
+            AttitudeEstimator::HighPass { time_constant_s } => AngleFilter::HighPass(
+                HighPassGyroIntegrator::with_sample_period(time_constant_s, dt).map_err(est)?,
+            ),
+            AttitudeEstimator::Complementary { time_constant_s } => AngleFilter::Complementary(
+                ComplementaryFilter::with_sample_period(time_constant_s, dt).map_err(est)?,
+            ),
+            AttitudeEstimator::Kalman(c) => {
+                AngleFilter::Kalman(AngleBiasKalman::with_sample_period(c, dt).map_err(est)?)
+            }
+            AttitudeEstimator::DriverKalman(c) => {
+                AngleFilter::ArDrone(ArDroneKalman::with_sample_period(c, dt).map_err(est)?)
+            }
+        };
+        Ok(Self {
+            config: Settings::of(&config).with_motor_map()?,
+            local: LocalController::new(config.local).map_err(FlightError::Local)?,
+            global: GlobalController::new(config.global).map_err(FlightError::Global)?,
+            roll: angle,
+            pitch: angle,
+            yaw_rad: 0.0,
+            vertical_speed: RegressionDerivative::new(config.height_period_s).map_err(est)?,
+            height_m: 0.0,
+            vertical_speed_m_s: 0.0,
+            body_rate: [0.0; 3],
+            position: PositionFilter::new(&config.position_filter).map_err(est)?,
+            fix_age_s: f32::INFINITY,
+            tilt_reference: TiltReference::default(),
+            height_reference_m: 0.0,
+            mode: FlightMode::MotorsOff,
+            timer: 0.0,
+            rejected: 0,
+            motor_speed: [0.0; 4],
+            limits: ChannelLimits::default(),
+            failsafe_latched: false,
+        })
+    }
+
+    /// Back to the state of [`FlightController::new`]: motors off, loops at rest, estimates
+    /// zero. The Kalman attitude filters keep their learned gyro bias and covariance (a
+    /// calibration, not flight state); rebuild with `new` to clear those too.
+    pub fn reset(&mut self) {
+        self.enter_motors_off();
+        for f in [&mut self.roll, &mut self.pitch] {
+            let _ = f.reset_angle(0.0);
+        }
+        self.yaw_rad = 0.0;
+        self.vertical_speed.reset();
+        self.height_m = 0.0;
+        self.vertical_speed_m_s = 0.0;
+        self.body_rate = [0.0; 3];
+        self.position.reset();
+        self.fix_age_s = f32::INFINITY;
+        self.tilt_reference = TiltReference::default();
+        self.height_reference_m = 0.0;
+        self.rejected = 0;
+        self.failsafe_latched = false;
+    }
+
+    /// Stops the motors now (emergency), whatever the mode; estimators keep running.
+    pub fn kill(&mut self) {
+        self.enter_motors_off();
+    }
+
+    /// The current mode.
+    #[must_use]
+    pub fn mode(&self) -> FlightMode {
+        self.mode
+    }
+
+    /// The current estimate.
+    #[must_use]
+    pub fn estimate(&self) -> Estimate {
+        Estimate {
+            roll_rad: self.roll.angle_rad(),
+            pitch_rad: self.pitch.angle_rad(),
+            yaw_rad: self.yaw_rad,
+            body_rate_rad_s: self.body_rate,
+            height_m: self.height_m,
+            vertical_speed_m_s: self.vertical_speed_m_s,
+            position: self.position.estimate(),
+            fix_age_s: self.fix_age_s,
+        }
+    }
+
+    /// The output for the current state (the last command and the current estimates).
+    #[must_use]
+    pub fn output(&self) -> FlightOutput {
+        let mut motor_fraction = [0.0f32; 4];
+        let mut motor_pwm = [0u16; 4];
+        for i in 0..4 {
+            let w = self.motor_speed[i];
+            let c = &self.config;
+            // Motors off: 0; running: the motor map, clamped to its identified range (the
+            // mixer's limits keep the speed inside it anyway).
+            let counts = if w > 0.0 {
+                (c.motor_map.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s)
+                    .clamp(c.motor_map.command_min, c.motor_map.command_max)
+                    .min(f32::from(PWM_FULL_SCALE))
+            } else {
+                0.0
+            };
+            motor_fraction[i] = counts / f32::from(PWM_FULL_SCALE);
+            // In 0..=511 by the clamp above, so adding one half and truncating rounds to nearest
+            // (half up) without a call to `roundf`.
+            motor_pwm[i] = (counts + 0.5) as u16;
+        }
+        FlightOutput {
+            motor_fraction,
+            motor_pwm,
+            motor_speed_rad_s: self.motor_speed,
+            mode: self.mode,
+            estimate: self.estimate(),
+            limits: self.limits,
+            fix_rejected: false,
+            rejected_in_a_row: self.rejected,
+        }
+    }
+
+    fn enter_motors_off(&mut self) {
+        self.mode = FlightMode::MotorsOff;
+        self.motor_speed = [0.0; 4];
+        self.timer = 0.0;
+        self.limits = ChannelLimits::default();
+        self.local.reset();
+        self.global.reset();
+    }
+
+    fn motors_running(&self) -> bool {
+        !matches!(self.mode, FlightMode::MotorsOff)
+    }
+
+    /// One sample: estimators, loops, mixer. `fix` is a position fix that arrived with this
+    /// sample, if any.
+    ///
+    /// # Errors
+    /// [`Rejected`] (non-finite sample or set point, dt out of range, an estimator overflow):
+    /// nothing changed except the rejected-sample counter and the failsafe; the error carries
+    /// the output to send (see [`Rejected`]).
+    #[allow(
+        clippy::result_large_err,
+        reason = "the rejected output is what the caller must send; 136 bytes on the stack, no heap"
+    )]
+    pub fn step(
+        &mut self,
+        sample: &ImuSample,
+        setpoints: &SetPoints,
+        fix: Option<&PositionFix>,
+    ) -> Result<FlightOutput, Rejected> {
+        match self.try_step(sample, setpoints, fix) {
+            Ok(fix_rejected) => {
+                self.rejected = 0;
+                let mut out = self.output();
+                out.fix_rejected = fix_rejected;
+                Ok(out)
+            }
+            Err(error) => {
+                self.reject();
+                Err(Rejected {
+                    error,
+                    output: self.output(),
+                })
+            }
+        }
+    }
+
+    /// Bookkeeping of a rejected sample: count, and the failsafe.
+    fn reject(&mut self) {
+        self.rejected = self.rejected.saturating_add(1);
+        if !self.motors_running() {
+            return;
+        }
+        if self.mode != FlightMode::Failsafe && self.rejected >= self.config.failsafe_after_rejected
+        {
+            self.mode = FlightMode::Failsafe;
+            self.failsafe_latched = true;
+            self.timer = 0.0;
+            let w = self.local.hover_speed_rad_s() * self.config.failsafe_thrust_fraction.sqrt();
+            let lim = self.local.motor_limits();
+            self.motor_speed = [w.clamp(lim.min, lim.max); 4];
+        }
+        if self.mode == FlightMode::Failsafe {
+            self.timer += self.config.nominal_dt_s;
+            if self.timer > self.config.failsafe_descent_s {
+                self.enter_motors_off();
+            }
+        }
+    }
+
+    /// The step, atomic: every check first; then the fallible estimator updates on copies of
+    /// the filters, committed together; then the loops, which cannot fail on checked inputs.
+    /// Returns whether a fix was dropped.
+    fn try_step(
+        &mut self,
+        s: &ImuSample,
+        sp: &SetPoints,
+        fix: Option<&PositionFix>,
+    ) -> Result<bool, FlightError> {
+        let c = self.config;
+        // 0. Validate.
+        if !(s.dt_s >= c.dt_min_s && s.dt_s <= c.dt_max_s) {
+            return Err(FlightError::DtOutOfRange);
+        }
+        let [p, q, r] = s.gyro_rad_s;
+        let [ax, ay, az] = s.accel_g;
+        if !all_finite(&[p, q, r, ax, ay, az, s.height_m]) {
+            return Err(FlightError::NonFiniteSample);
+        }
+        let plausible = [p, q, r].iter().all(|w| w.abs() <= MAX_GYRO_RAD_S)
+            && [ax, ay, az].iter().all(|a| a.abs() <= MAX_ACCEL_G)
+            && s.height_m.abs() <= MAX_HEIGHT_M;
+        if !plausible {
+            return Err(FlightError::SampleOutOfRange);
+        }
+        let pos_sp = sp.position_m.unwrap_or([0.0, 0.0]);
+        if !all_finite(&[
+            sp.height_m,
+            sp.roll_rad,
+            sp.pitch_rad,
+            sp.yaw_rad,
+            pos_sp[0],
+            pos_sp[1],
+        ]) {
+            return Err(FlightError::NonFiniteSetPoint);
+        }
+        let dt = s.dt_s;
+        let est = FlightError::Estimator;
+
+        // 1. Attitude: Euler rates (eq. 2.8) at the previous estimate.
+        let (phi, theta) = (self.roll.angle_rad(), self.pitch.angle_rad());
+        let (sphi, cphi) = phi.sin_cos();
+        let (sth, cth) = theta.sin_cos();
+        let (roll_rate, pitch_rate, yaw_rate) = if cth.abs() > 0.1 {
+            let tth = sth / cth;
+            (
+                p + sphi * tth * q + cphi * tth * r,
+                cphi * q - sphi * r,
+                (sphi * q + cphi * r) / cth,
+            )
+        } else {
+            (p, q, r)
+        };
+        let (mut roll, mut pitch) = (self.roll, self.pitch);
+        // The high-pass integrator uses no accelerometer: skip the two atan2.
+        let tilt = if matches!(roll, AngleFilter::HighPass(_)) {
+            Err(EstimatorError::DegenerateMeasurement)
+        } else {
+            AccelTilt::from_accel(ax, ay, az)
+        };
+        match tilt {
+            Ok(tilt) => {
+                roll.update_angle(roll_rate, tilt.roll_rad, dt)
+                    .map_err(est)?;
+                pitch
+                    .update_angle(pitch_rate, tilt.pitch_rad, dt)
+                    .map_err(est)?;
+            }
+            // High-pass, or free fall (zero specific force: no gravity direction): gyro only.
+            Err(_) => {
+                roll.predict_angle(roll_rate, dt).map_err(est)?;
+                pitch.predict_angle(pitch_rate, dt).map_err(est)?;
+            }
+        }
+
+        // 2. Height.
+        let mut vertical_speed = None;
+        if s.new_height {
+            vertical_speed = Some(self.vertical_speed);
+            if let Some(r) = vertical_speed.as_mut() {
+                r.update(s.height_m).map_err(est)?;
+            }
+        }
+
+        // 3. Position fix (the filter's update is atomic itself, and last of the fallible ones).
+        let mut fix_age_s = self.fix_age_s + dt;
+        let mut fix_rejected = false;
+        let mut fix_dt = None;
+        if let Some(f) = fix {
+            if f.x_m.is_finite() && f.y_m.is_finite() {
+                let g = c.gravity_m_s2;
+                let accel =
+                    horizontal_acceleration(pitch.angle_rad(), roll.angle_rad(), ax * g, ay * g);
+                let dt_fix = if fix_age_s.is_finite() {
+                    fix_age_s.min(1.0)
+                } else {
+                    c.nominal_dt_s
+                };
+                self.position
+                    .update([f.x_m, f.y_m], accel, dt_fix)
+                    .map_err(est)?;
+                fix_age_s = 0.0;
+                fix_dt = Some(dt_fix);
+            } else {
+                fix_rejected = true;
+            }
+        }
+
+        // Commit the estimators.
+        self.roll = roll;
+        self.pitch = pitch;
+        self.yaw_rad = wrap_pi(self.yaw_rad + yaw_rate * dt);
+        self.body_rate = s.gyro_rad_s;
+        if let Some(r) = vertical_speed {
+            self.vertical_speed = r;
+            if let Some(v) = r.derivative() {
+                self.vertical_speed_m_s = v;
+            }
+            self.height_m = s.height_m;
+        }
+        self.fix_age_s = fix_age_s;
+
+        // 4. The global loop at the rate of the fixes (its inputs are finite and checked: it
+        // cannot fail here).
+        if let (Some(dt_fix), Some([x, y]), FlightMode::Flying) = (fix_dt, sp.position_m, self.mode)
+        {
+            let pe = self.position.estimate();
+            self.tilt_reference = self
+                .global
+                .update(x, y, &pe, self.yaw_rad, dt_fix)
+                .map_err(FlightError::Global)?;
+        }
+        if sp.position_m.is_none()
+            || self.fix_age_s > c.fix_timeout_s
+            || self.mode != FlightMode::Flying
+        {
+            if sp.position_m.is_none() {
+                self.global.reset();
+            }
+            self.tilt_reference = TiltReference::default();
+        }
+
+        // 5. Mode logic and the local loop (cannot fail on checked inputs).
+        self.run_modes(sp, dt)?;
+        Ok(fix_rejected)
+    }
+
+    fn local_estimate(&self) -> LocalEstimate {
+        LocalEstimate {
+            roll_rad: self.roll.angle_rad(),
+            pitch_rad: self.pitch.angle_rad(),
+            yaw_rad: self.yaw_rad,
+            body_rate_rad_s: self.body_rate,
+            height_m: self.height_m,
+            vertical_speed_m_s: self.vertical_speed_m_s,
+        }
+    }
+
+    fn local_setpoint(&self, sp: &SetPoints) -> LocalSetpoint {
+        let lim = self.config.max_tilt_setpoint_rad;
+        let (roll, pitch) = if sp.position_m.is_some() {
+            (self.tilt_reference.roll_rad, self.tilt_reference.pitch_rad)
+        } else {
+            (sp.roll_rad.clamp(-lim, lim), sp.pitch_rad.clamp(-lim, lim))
+        };
+        LocalSetpoint {
+            height_m: self.height_reference_m,
+            roll_rad: roll,
+            pitch_rad: pitch,
+            yaw_rad: sp.yaw_rad,
+        }
+    }
+
+    /// Moves the internal height reference toward `target` within the climb and descent rates.
+    fn slew_height_reference(&mut self, target: f32, dt: f32) {
+        let c = &self.config;
+        let d = (target - self.height_reference_m)
+            .clamp(-c.descent_rate_m_s * dt, c.climb_rate_m_s * dt);
+        self.height_reference_m += d;
+    }
+
+    fn run_modes(&mut self, sp: &SetPoints, dt: f32) -> Result<(), FlightError> {
+        let c = self.config;
+        let wants_flight = sp.height_m > 0.0;
+        let target = sp.height_m.clamp(c.height_min_m, c.height_max_m);
+        let local_err = FlightError::Local;
+        match self.mode {
+            FlightMode::MotorsOff => {
+                if !wants_flight {
+                    self.failsafe_latched = false;
+                }
+                if wants_flight && !self.failsafe_latched {
+                    self.mode = FlightMode::TakeOff;
+                    self.timer = 0.0;
+                    self.local.reset();
+                    self.height_reference_m = self.height_m;
+                    return self.run_modes(sp, dt);
+                }
+                self.motor_speed = [0.0; 4];
+            }
+            FlightMode::TakeOff => {
+                if !wants_flight {
+                    self.enter_motors_off();
+                    return Ok(());
+                }
+                self.timer = (self.timer + dt / c.takeoff_ramp_s).min(1.0);
+                let start = c.spin_up_speed_rad_s;
+                let hover = self.local.hover_speed_rad_s();
+                let w = start + (hover - start) * self.timer;
+                // Attitude loops run; the thrust channel is the ramp. At the end the height
+                // PID is handed over at the ramp's value, so the switch to Flying does not jump.
+                let est = self.local_estimate();
+                let lsp = LocalSetpoint {
+                    height_m: est.height_m,
+                    ..self.local_setpoint(sp)
+                };
+                let thrust = self.local.thrust_channel_for_speed(w) * self.local.tilt_factor(&est);
+                let out = self
+                    .local
+                    .update_with_thrust(&lsp, &est, dt, thrust)
+                    .map_err(local_err)?;
+                self.motor_speed = out.motors;
+                self.limits = out.limits;
+                let ramp = ChannelCommand {
+                    thrust,
+                    ..out.achieved
+                };
+                if self.timer >= 1.0 {
+                    self.local
+                        .handover(&ramp, &lsp, &est, dt)
+                        .map_err(local_err)?;
+                    self.height_reference_m = est.height_m;
+                    self.mode = FlightMode::Flying;
+                }
+            }
+            FlightMode::Flying | FlightMode::Landing | FlightMode::Failsafe => {
+                if self.mode == FlightMode::Failsafe {
+                    // Valid data again: land under closed-loop control, whatever the set point.
+                    self.mode = FlightMode::Landing;
+                    self.failsafe_latched = true;
+                    self.height_reference_m = self.height_m;
+                }
+                if wants_flight && !self.failsafe_latched {
+                    self.mode = FlightMode::Flying;
+                    self.slew_height_reference(target, dt);
+                } else {
+                    self.mode = FlightMode::Landing;
+                    self.slew_height_reference(0.0, dt);
+                    if self.height_m < c.landing_cutoff_m {
+                        self.enter_motors_off();
+                        return Ok(());
+                    }
+                }
+                let est = self.local_estimate();
+                let lsp = self.local_setpoint(sp);
+                let out = self.local.update(&lsp, &est, dt).map_err(local_err)?;
+                self.motor_speed = out.motors;
+                self.limits = out.limits;
+            }
+        }
+        Ok(())
+    }
+}

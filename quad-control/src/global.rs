@@ -1,0 +1,273 @@
+//! The global (position) controller of thesis 4.3: earth-frame x, y to roll and pitch
+//! references, at any yaw.
+
+use core::fmt;
+
+#[allow(
+    unused_imports,
+    reason = "Float is needed for the libm build, std has inherent methods"
+)]
+use num_traits::Float;
+
+use crate::pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidError, PidInput};
+use crate::util::all_finite;
+
+/// Configuration of the [`GlobalController`].
+///
+/// The two PIDs act in the earth frame (x, y horizontal, z up) and output a desired horizontal
+/// acceleration in m/s^2 (gains: kp in (m/s^2)/m, ki in (m/s^2)/(m s), kd in (m/s^2)/(m/s), the
+/// derivative from the filtered velocity). The thesis' PIDs (4.25, 4.26) output angles
+/// directly, which is the same for small angles with gains divided by g.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GlobalConfig {
+    /// Earth-x channel.
+    pub x: PidConfig,
+    /// Earth-y channel.
+    pub y: PidConfig,
+    /// Largest roll and pitch reference, rad, in (0, 1.2] (the driver: 12 degrees).
+    pub max_tilt_rad: f32,
+    /// Gravity, m/s^2, > 0.
+    pub gravity_m_s2: f32,
+}
+
+impl GlobalConfig {
+    /// Gains designed for the AR.Drone's attitude loop of [`crate::LocalConfig::ardrone`]:
+    /// a closed position loop with natural frequency 1.5 rad/s and damping 0.9 for
+    /// `x'' = a` (about 8 times slower than the attitude loop), integral `0.1 wn^3` within 0.2 m of the set point, a 12 degree
+    /// tilt limit.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_control::GlobalConfig;
+    /// let c = GlobalConfig::ardrone();
+    /// assert_relative_eq!(c.x.kp, 2.25);
+    /// assert!(c.validate().is_ok());
+    /// ```
+    #[must_use]
+    pub fn ardrone() -> Self {
+        let wn = 1.5f32;
+        let zeta = 0.9f32;
+        let max_tilt_rad = 12.0f32.to_radians();
+        let gravity_m_s2 = 9.81;
+        let a_max = gravity_m_s2 * max_tilt_rad.tan();
+        let pid = PidConfig {
+            kp: wn * wn,
+            ki: 0.1 * wn * wn * wn,
+            kd: 2.0 * zeta * wn,
+            derivative: DerivativeMode::MeasuredRate,
+            derivative_lowpass_s: 0.0,
+            error_limit: 2.0,
+            integral_limit: 0.5 * a_max,
+            integral_band: 0.2,
+            output_min: -a_max,
+            output_max: a_max,
+            anti_windup: AntiWindup::Clamp,
+            wrap_error: false,
+        };
+        Self {
+            x: pid,
+            y: pid,
+            max_tilt_rad,
+            gravity_m_s2,
+        }
+    }
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`GlobalError::Pid`] or [`GlobalError::InvalidConfig`].
+    pub fn validate(&self) -> Result<(), GlobalError> {
+        self.x.validate().map_err(GlobalError::Pid)?;
+        self.y.validate().map_err(GlobalError::Pid)?;
+        if !(self.max_tilt_rad > 0.0 && self.max_tilt_rad <= 1.2) {
+            return Err(GlobalError::InvalidConfig {
+                field: "max_tilt_rad",
+            });
+        }
+        if !(self.gravity_m_s2.is_finite() && self.gravity_m_s2 > 0.0) {
+            return Err(GlobalError::InvalidConfig {
+                field: "gravity_m_s2",
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Default for GlobalConfig {
+    fn default() -> Self {
+        Self::ardrone()
+    }
+}
+
+/// Error of the global controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum GlobalError {
+    /// A configuration field is out of range.
+    InvalidConfig {
+        /// The field's name.
+        field: &'static str,
+    },
+    /// One of the position PIDs rejected its configuration or input.
+    Pid(PidError),
+    /// A set point, estimate or yaw is NaN or infinite.
+    NonFiniteInput,
+}
+
+impl fmt::Display for GlobalError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GlobalError::InvalidConfig { field } => {
+                write!(f, "invalid global controller configuration: `{field}`")
+            }
+            GlobalError::Pid(e) => write!(f, "position PID: {e}"),
+            GlobalError::NonFiniteInput => {
+                f.write_str("global controller input is NaN or infinite")
+            }
+        }
+    }
+}
+
+impl core::error::Error for GlobalError {}
+
+/// Horizontal position and velocity in the earth frame (from a global filter).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PositionEstimate {
+    /// Earth x, m.
+    pub x_m: f32,
+    /// Earth y, m.
+    pub y_m: f32,
+    /// Earth-x velocity, m/s.
+    pub vx_m_s: f32,
+    /// Earth-y velocity, m/s.
+    pub vy_m_s: f32,
+}
+
+/// Roll and pitch references (rad) for the local controller.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TiltReference {
+    /// Roll reference, rad (positive: right side down, accelerates toward body -y).
+    pub roll_rad: f32,
+    /// Pitch reference, rad (positive: nose down, accelerates toward body +x).
+    pub pitch_rad: f32,
+}
+
+/// Position controller: earth-frame PIDs to a desired acceleration, rotated into the heading
+/// frame, then to tilt references.
+///
+/// ```text
+/// a_x = PID_x(x_ref - x, -vx),   a_y = PID_y(y_ref - y, -vy)          (earth frame, m/s^2)
+/// a_f =  cos(psi) a_x + sin(psi) a_y                                   (heading frame: forward)
+/// a_l = -sin(psi) a_x + cos(psi) a_y                                   (left)
+/// theta_ref =  atan(a_f / g),   phi_ref = -atan(a_l cos(theta_ref) / g)     (clamped)
+/// ```
+///
+/// With the thrust tilt-compensated to hold height, pitch theta gives `a_f = g tan(theta)` and
+/// roll phi gives `a_l = -g tan(phi) / cos(theta)` (eq. 3.2 rotated by -psi), which the last
+/// line inverts. At psi = 0 and small angles this is the thesis' 4.26 and 4.25, except for
+/// the sign of the roll channel: a positive roll accelerates toward -y (eq. 3.2, and 4.34), so
+/// 4.25 with positive gains would push the drone away (see `docs/errata.md`). The references
+/// are clamped to `max_tilt_rad`; the acceleration they actually give is reported back to the
+/// PIDs (rotated into the earth frame) for anti-windup.
+///
+/// # Example
+/// ```
+/// use approx::assert_relative_eq;
+/// use quad_control::{GlobalConfig, GlobalController, PositionEstimate};
+/// let mut c = GlobalController::new(GlobalConfig::ardrone()).unwrap();
+/// // Target 0.5 m to the earth +y while facing +y (yaw 90 degrees): fly forward, nose down.
+/// let r = c.update(0.0, 0.5, &PositionEstimate::default(), core::f32::consts::FRAC_PI_2, 0.005)
+///     .unwrap();
+/// assert!(r.pitch_rad > 0.01);
+/// assert_relative_eq!(r.roll_rad, 0.0, epsilon = 1e-6);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GlobalController {
+    x: Pid,
+    y: Pid,
+    max_tilt_rad: f32,
+    gravity_m_s2: f32,
+}
+
+impl GlobalController {
+    /// A controller at rest.
+    ///
+    /// # Errors
+    /// As [`GlobalConfig::validate`].
+    pub fn new(config: GlobalConfig) -> Result<Self, GlobalError> {
+        config.validate()?;
+        Ok(Self {
+            x: Pid::new(config.x).map_err(GlobalError::Pid)?,
+            y: Pid::new(config.y).map_err(GlobalError::Pid)?,
+            max_tilt_rad: config.max_tilt_rad,
+            gravity_m_s2: config.gravity_m_s2,
+        })
+    }
+
+    /// Clears both integrators and histories.
+    pub fn reset(&mut self) {
+        self.x.reset();
+        self.y.reset();
+    }
+
+    /// One position-loop period: set point (earth x, y in m), estimate, yaw (rad), period (s).
+    ///
+    /// # Errors
+    /// [`GlobalError::NonFiniteInput`] or [`GlobalError::Pid`]; nothing changed.
+    pub fn update(
+        &mut self,
+        x_ref_m: f32,
+        y_ref_m: f32,
+        estimate: &PositionEstimate,
+        yaw_rad: f32,
+        dt_s: f32,
+    ) -> Result<TiltReference, GlobalError> {
+        if !all_finite(&[
+            x_ref_m,
+            y_ref_m,
+            estimate.x_m,
+            estimate.y_m,
+            estimate.vx_m_s,
+            estimate.vy_m_s,
+            yaw_rad,
+        ]) {
+            return Err(GlobalError::NonFiniteInput);
+        }
+        let input = |sp: f32, m: f32, v: f32| PidInput {
+            setpoint: sp,
+            measurement: m,
+            rate: v,
+            feed_forward: 0.0,
+            dt_s,
+        };
+        // Update copies first, so that an error of the second leaves both unchanged.
+        let (mut px, mut py) = (self.x, self.y);
+        let ax = px
+            .update(&input(x_ref_m, estimate.x_m, estimate.vx_m_s))
+            .map_err(GlobalError::Pid)?;
+        let ay = py
+            .update(&input(y_ref_m, estimate.y_m, estimate.vy_m_s))
+            .map_err(GlobalError::Pid)?;
+
+        let (s, c) = yaw_rad.sin_cos();
+        let g = self.gravity_m_s2;
+        let a_f = c * ax + s * ay;
+        let a_l = -s * ax + c * ay;
+        let lim = self.max_tilt_rad;
+        let pitch = (a_f / g).atan().clamp(-lim, lim);
+        let roll = (-(a_l * pitch.cos()) / g).atan().clamp(-lim, lim);
+
+        // What the clamped references give, back in the earth frame, for anti-windup.
+        let a_f_ach = g * pitch.tan();
+        let a_l_ach = -g * roll.tan() / pitch.cos();
+        px.report_achieved(c * a_f_ach - s * a_l_ach);
+        py.report_achieved(s * a_f_ach + c * a_l_ach);
+        self.x = px;
+        self.y = py;
+        Ok(TiltReference {
+            roll_rad: roll,
+            pitch_rad: pitch,
+        })
+    }
+}

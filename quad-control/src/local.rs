@@ -1,0 +1,719 @@
+//! The local controller of thesis 4.1 (figure 4.1): height, roll, pitch and yaw set points to
+//! four rotor speeds, through four PIDs and a mixer.
+
+use core::fmt;
+
+#[allow(
+    unused_imports,
+    reason = "Float is needed for the libm build, std has inherent methods"
+)]
+use num_traits::Float;
+
+use quad_dynamics::{Allocation, ArDrone};
+
+use crate::allocation::PhysicalAllocator;
+use crate::mixer::{ChannelCommand, MixError, MixOutput, MotorLimits, RpmMixer};
+use crate::pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidError, PidInput};
+use crate::throttle::{tilt_compensation_speed, tilt_compensation_thrust};
+use crate::util::all_finite;
+
+/// Lowest motor command while flying, counts of 0..511: about 0x50 keeps a running motor
+/// turning (driver facts).
+pub const MIN_FLYING_COMMAND: f32 = 80.0;
+
+/// How channel commands become rotor speeds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Mixing {
+    /// The thesis' rotor-speed domain (4.1, 4.4): PID outputs are rotor speeds in rad/s, mixed
+    /// by [`crate::mix_rpm`] with priority saturation ([`RpmMixer`]).
+    RotorSpeed,
+    /// Physical allocation: the height PID outputs vertical thrust in N, the attitude PIDs body
+    /// torques in N m, allocated by [`PhysicalAllocator`] through this geometry.
+    Physical(Allocation<f32>),
+}
+
+/// Closed-loop specification of one channel for [`LocalConfig::design`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopDesign {
+    /// Natural frequency of the closed loop, rad/s, > 0.
+    pub natural_frequency_rad_s: f32,
+    /// Damping ratio, > 0.
+    pub damping_ratio: f32,
+}
+
+/// Closed-loop specifications of the four channels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalDesign {
+    /// Height channel.
+    pub height: LoopDesign,
+    /// Roll and pitch channels.
+    pub roll_pitch: LoopDesign,
+    /// Yaw channel.
+    pub yaw: LoopDesign,
+}
+
+impl Default for LocalDesign {
+    /// Height 3 rad/s, damping 0.9; roll and pitch 12 rad/s, 0.8; yaw 4 rad/s, 0.9.
+    fn default() -> Self {
+        Self {
+            height: LoopDesign {
+                natural_frequency_rad_s: 3.0,
+                damping_ratio: 0.9,
+            },
+            roll_pitch: LoopDesign {
+                natural_frequency_rad_s: 12.0,
+                damping_ratio: 0.8,
+            },
+            yaw: LoopDesign {
+                natural_frequency_rad_s: 4.0,
+                damping_ratio: 0.9,
+            },
+        }
+    }
+}
+
+/// Configuration of the [`LocalController`].
+///
+/// Units of the PID outputs follow [`LocalConfig::mixing`]: rotor speed (motor shaft) in rad/s
+/// for [`Mixing::RotorSpeed`]; N (height) and N m (attitude) for [`Mixing::Physical`]. Errors
+/// are in m (height) and rad (angles, wrapped); the derivative inputs are the vertical speed
+/// (m/s) and the body rates (gyro, rad/s), so `kd > 0` damps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalConfig {
+    /// Height channel; its feed-forward is `hover_feed_forward`.
+    pub height: PidConfig,
+    /// Roll channel (error wrapped).
+    pub roll: PidConfig,
+    /// Pitch channel (error wrapped).
+    pub pitch: PidConfig,
+    /// Yaw channel (error wrapped).
+    pub yaw: PidConfig,
+    /// Mixing or allocation.
+    pub mixing: Mixing,
+    /// Height-channel feed-forward: the hover rotor speed (rad/s, `RPM_hov` of 4.1) or the
+    /// weight (N) for [`Mixing::Physical`]. Finite, > 0.
+    pub hover_feed_forward: f32,
+    /// Tilt beyond which the tilt compensation stops growing, rad, in [0, 1.5].
+    pub tilt_limit_rad: f32,
+    /// Rotor speed limits, rad/s (motor shaft): `min` is the minimum spinning speed in flight.
+    pub motor_limits: MotorLimits,
+}
+
+impl LocalConfig {
+    /// Gains designed for a vehicle by pole placement on the linearised hover dynamics, with the
+    /// thesis' rotor-speed mixing.
+    ///
+    /// Plant gains at the hover rotor speed `W` (motor shaft, b and d of the motor shaft):
+    /// height `z'' = (8 b W / m) u_t`, roll `p' = (4 b l W / I_xx) u_r`, pitch likewise with
+    /// `I_yy`, yaw `r' = (8 d W / I_zz) u_y` (linearising `Omega^2` about W in eq. 2.18 with the
+    /// mixing of 4.4). For a channel with plant gain G and design (wn, zeta):
+    /// `kp = wn^2 / G`, `kd = 2 zeta wn / G`, `ki = 0.1 wn^3 / G`, the integrator active only
+    /// within 0.05 m (height), 0.03 rad (roll, pitch), 0.05 rad (yaw) of the set point.
+    /// Motor limits: commands 80 (0x50) to 511 through the vehicle's motor map.
+    ///
+    /// # Errors
+    /// [`LocalError::InvalidConfig`] if the vehicle parameters are invalid.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_control::{LocalConfig, LocalDesign};
+    /// let c = LocalConfig::design(&quad_dynamics::ArDrone::thesis(), &LocalDesign::default()).unwrap();
+    /// // Hover feed-forward: 29168 RPM of the motor shaft.
+    /// assert_relative_eq!(c.hover_feed_forward, 3054.4, max_relative = 1e-4);
+    /// ```
+    pub fn design(vehicle: &ArDrone, design: &LocalDesign) -> Result<Self, LocalError> {
+        let v = Vehicle::of(vehicle)?;
+        let mut c = Self::from_plant(&v, design, false);
+        c.mixing = Mixing::RotorSpeed;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// As [`LocalConfig::design`], with physical allocation: the PIDs output thrust (N) and
+    /// torques (N m); plant gains `1/m` and `1/I`, feed-forward the weight `m g`.
+    ///
+    /// # Errors
+    /// [`LocalError::InvalidConfig`].
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_control::{LocalConfig, LocalDesign};
+    /// let c = LocalConfig::design_physical(&quad_dynamics::ArDrone::thesis(), &LocalDesign::default())
+    ///     .unwrap();
+    /// assert_relative_eq!(c.hover_feed_forward, 0.4305 * 9.81, max_relative = 1e-5);
+    /// ```
+    pub fn design_physical(vehicle: &ArDrone, design: &LocalDesign) -> Result<Self, LocalError> {
+        let v = Vehicle::of(vehicle)?;
+        let c = Self::from_plant(&v, design, true);
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The AR.Drone 1 of the thesis with [`LocalDesign::default`] and rotor-speed mixing.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_control::LocalConfig;
+    /// assert!(LocalConfig::ardrone().validate().is_ok());
+    /// ```
+    #[must_use]
+    pub fn ardrone() -> Self {
+        match Self::design(&ArDrone::thesis(), &LocalDesign::default()) {
+            Ok(c) => c,
+            // The thesis parameters are valid (tested); keep a valid fallback rather than panic.
+            Err(_) => Self::from_plant(&Vehicle::fallback(), &LocalDesign::default(), false),
+        }
+    }
+
+    fn from_plant(v: &Vehicle, design: &LocalDesign, physical: bool) -> Self {
+        let w = v.hover_speed;
+        // Plant gains per unit of channel command.
+        let (g_h, g_r, g_p, g_y) = if physical {
+            (
+                1.0 / v.mass,
+                1.0 / v.inertia[0],
+                1.0 / v.inertia[1],
+                1.0 / v.inertia[2],
+            )
+        } else {
+            (
+                8.0 * v.b * w / v.mass,
+                4.0 * v.b * v.arm * w / v.inertia[0],
+                4.0 * v.b * v.arm * w / v.inertia[1],
+                8.0 * v.d * w / v.inertia[2],
+            )
+        };
+        let (lo, hi) = (v.min_speed, v.max_speed);
+        // Channel authority, in channel units.
+        let (thrust_lo, thrust_hi, torque_rp, torque_y, ff) = if physical {
+            let t = |s: f32| 4.0 * v.b * s * s;
+            let rp = 4.0 * v.b * v.arm / core::f32::consts::SQRT_2 * (hi * hi - lo * lo) / 2.0;
+            let y = 4.0 * v.d * (hi * hi - lo * lo) / 2.0;
+            (t(lo), t(hi), rp, y, v.mass * v.gravity)
+        } else {
+            (lo, hi, (hi - lo) / 2.0, (hi - lo) / 2.0, w)
+        };
+        let pid =
+            |d: &LoopDesign, g: f32, err: f32, band: f32, lim: (f32, f32), int: f32, wrap: bool| {
+                let wn = d.natural_frequency_rad_s;
+                PidConfig {
+                    kp: wn * wn / g,
+                    ki: 0.1 * wn * wn * wn / g,
+                    kd: 2.0 * d.damping_ratio * wn / g,
+                    derivative: DerivativeMode::MeasuredRate,
+                    derivative_lowpass_s: 0.0,
+                    error_limit: err,
+                    integral_limit: int,
+                    integral_band: band,
+                    output_min: lim.0,
+                    output_max: lim.1,
+                    anti_windup: AntiWindup::Clamp,
+                    wrap_error: wrap,
+                }
+            };
+        let allocation = Allocation::new(v.b, v.d, v.arm);
+        Self {
+            height: pid(
+                &design.height,
+                g_h,
+                1.0,
+                0.05,
+                (thrust_lo, thrust_hi),
+                0.3 * ff,
+                false,
+            ),
+            roll: pid(
+                &design.roll_pitch,
+                g_r,
+                0.6,
+                0.03,
+                (-torque_rp, torque_rp),
+                0.2 * torque_rp,
+                true,
+            ),
+            pitch: pid(
+                &design.roll_pitch,
+                g_p,
+                0.6,
+                0.03,
+                (-torque_rp, torque_rp),
+                0.2 * torque_rp,
+                true,
+            ),
+            yaw: pid(
+                &design.yaw,
+                g_y,
+                0.6,
+                0.05,
+                (-torque_y, torque_y),
+                0.2 * torque_y,
+                true,
+            ),
+            mixing: match (physical, allocation) {
+                (true, Ok(a)) => Mixing::Physical(a),
+                _ => Mixing::RotorSpeed,
+            },
+            hover_feed_forward: ff,
+            tilt_limit_rad: 0.6,
+            motor_limits: MotorLimits { min: lo, max: hi },
+        }
+    }
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`LocalError::Pid`], [`LocalError::Mix`] or [`LocalError::InvalidConfig`].
+    pub fn validate(&self) -> Result<(), LocalError> {
+        for p in [&self.height, &self.roll, &self.pitch, &self.yaw] {
+            p.validate().map_err(LocalError::Pid)?;
+        }
+        self.motor_limits.validate().map_err(LocalError::Mix)?;
+        if !(self.hover_feed_forward.is_finite() && self.hover_feed_forward > 0.0) {
+            return Err(LocalError::InvalidConfig {
+                field: "hover_feed_forward",
+            });
+        }
+        if !(self.tilt_limit_rad >= 0.0 && self.tilt_limit_rad <= 1.5) {
+            return Err(LocalError::InvalidConfig {
+                field: "tilt_limit_rad",
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Default for LocalConfig {
+    fn default() -> Self {
+        Self::ardrone()
+    }
+}
+
+/// The vehicle numbers the design needs, in f32.
+struct Vehicle {
+    mass: f32,
+    gravity: f32,
+    inertia: [f32; 3],
+    arm: f32,
+    b: f32,
+    d: f32,
+    hover_speed: f32,
+    min_speed: f32,
+    max_speed: f32,
+}
+
+impl Vehicle {
+    fn of(p: &ArDrone) -> Result<Self, LocalError> {
+        let bad = LocalError::InvalidConfig { field: "vehicle" };
+        p.validate().map_err(|_| bad)?;
+        let hover = p.hover().map_err(|_| bad)?;
+        let map = p.motor_map;
+        let (min_speed, _) = map
+            .saturating_motor_speed_rad_s_from_command(f64::from(MIN_FLYING_COMMAND))
+            .map_err(|_| bad)?;
+        let (max_speed, _) = map
+            .saturating_motor_speed_rad_s_from_command(map.command_max)
+            .map_err(|_| bad)?;
+        Ok(Self {
+            mass: p.mass_kg as f32,
+            gravity: p.gravity_m_s2 as f32,
+            inertia: [
+                p.inertia_kg_m2.x as f32,
+                p.inertia_kg_m2.y as f32,
+                p.inertia_kg_m2.z as f32,
+            ],
+            arm: p.arm_length_m as f32,
+            b: p.motor_thrust_coefficient() as f32,
+            d: p.motor_drag_coefficient() as f32,
+            hover_speed: hover.motor_speed_rad_s as f32,
+            min_speed: min_speed as f32,
+            max_speed: max_speed as f32,
+        })
+    }
+
+    /// The thesis AR.Drone's numbers, written out (used only if the design could not run).
+    fn fallback() -> Self {
+        Self {
+            mass: 0.4305,
+            gravity: 9.81,
+            inertia: [2.04016e-3, 1.56771e-3, 3.51779e-3],
+            arm: 0.2,
+            b: 1.1317e-7,
+            d: 3.0039e-9,
+            hover_speed: 3054.4,
+            min_speed: 1566.6,
+            max_speed: 4261.0,
+        }
+    }
+}
+
+/// Error of the local controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum LocalError {
+    /// A configuration field is out of range.
+    InvalidConfig {
+        /// The field's name.
+        field: &'static str,
+    },
+    /// A PID rejected its configuration or input.
+    Pid(PidError),
+    /// The mixer rejected its limits or demand.
+    Mix(MixError),
+    /// A set point or estimate is NaN or infinite.
+    NonFiniteInput,
+}
+
+impl fmt::Display for LocalError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LocalError::InvalidConfig { field } => {
+                write!(f, "invalid local controller configuration: `{field}`")
+            }
+            LocalError::Pid(e) => write!(f, "local PID: {e}"),
+            LocalError::Mix(e) => write!(f, "mixer: {e}"),
+            LocalError::NonFiniteInput => f.write_str("local controller input is NaN or infinite"),
+        }
+    }
+}
+
+impl core::error::Error for LocalError {}
+
+/// Set points of the local controller.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LocalSetpoint {
+    /// Height above ground, m.
+    pub height_m: f32,
+    /// Roll, rad (positive: right side down).
+    pub roll_rad: f32,
+    /// Pitch, rad (positive: nose down).
+    pub pitch_rad: f32,
+    /// Yaw, rad (positive: counter-clockwise seen from above), absolute.
+    pub yaw_rad: f32,
+}
+
+/// The state estimate the local controller feeds back.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LocalEstimate {
+    /// Roll phi, rad.
+    pub roll_rad: f32,
+    /// Pitch theta, rad.
+    pub pitch_rad: f32,
+    /// Yaw psi, rad.
+    pub yaw_rad: f32,
+    /// Body rates (p, q, r) from the gyro, rad/s: the derivative inputs of the attitude PIDs (as
+    /// in the thesis and the driver; equal to the Euler rates near level).
+    pub body_rate_rad_s: [f32; 3],
+    /// Height above ground, m.
+    pub height_m: f32,
+    /// Vertical speed, m/s (up positive).
+    pub vertical_speed_m_s: f32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mixer {
+    Rpm(RpmMixer),
+    Physical(PhysicalAllocator),
+}
+
+/// Four PIDs and a mixer (thesis figure 4.1).
+///
+/// ```text
+/// u_t = PID_h(h_ref - h, -h') + hover_feed_forward, then times the tilt compensation (4.1)
+/// u_r = PID_roll(phi_ref - phi, -p),  u_p = PID_pitch(theta_ref - theta, -q),
+/// u_y = PID_yaw(psi_ref - psi, -r)     (angle errors wrapped)
+/// motors = mixer(u_t, u_r, u_p, u_y)  (priority: roll/pitch, yaw, thrust)
+/// ```
+///
+/// The channel values the mixer achieved are reported back to the PIDs (the thrust divided by
+/// the tilt compensation), so no integrator winds up against a saturated motor.
+///
+/// # Example
+/// ```
+/// use approx::assert_relative_eq;
+/// use quad_control::{LocalConfig, LocalController, LocalEstimate, LocalSetpoint};
+/// let config = LocalConfig::ardrone();
+/// let mut c = LocalController::new(config).unwrap();
+/// let est = LocalEstimate { height_m: 1.0, ..LocalEstimate::default() };
+/// let out = c.update(&LocalSetpoint { height_m: 1.0, ..LocalSetpoint::default() }, &est, 0.005)
+///     .unwrap();
+/// // Level, at the set point: every motor at the hover speed.
+/// for m in out.motors {
+///     assert_relative_eq!(m, config.hover_feed_forward, max_relative = 1e-5);
+/// }
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalController {
+    height: Pid,
+    roll: Pid,
+    pitch: Pid,
+    yaw: Pid,
+    mixer: Mixer,
+    hover_feed_forward: f32,
+    tilt_limit_rad: f32,
+    physical: bool,
+}
+
+impl LocalController {
+    /// A controller at rest.
+    ///
+    /// # Errors
+    /// As [`LocalConfig::validate`].
+    pub fn new(config: LocalConfig) -> Result<Self, LocalError> {
+        config.validate()?;
+        let (mixer, physical) = match config.mixing {
+            Mixing::RotorSpeed => (
+                Mixer::Rpm(RpmMixer::new(config.motor_limits).map_err(LocalError::Mix)?),
+                false,
+            ),
+            Mixing::Physical(a) => (
+                Mixer::Physical(
+                    PhysicalAllocator::new(a, config.motor_limits).map_err(LocalError::Mix)?,
+                ),
+                true,
+            ),
+        };
+        let pid = |c: PidConfig| Pid::new(c).map_err(LocalError::Pid);
+        Ok(Self {
+            height: pid(config.height)?,
+            roll: pid(config.roll)?,
+            pitch: pid(config.pitch)?,
+            yaw: pid(config.yaw)?,
+            mixer,
+            hover_feed_forward: config.hover_feed_forward,
+            tilt_limit_rad: config.tilt_limit_rad,
+            physical,
+        })
+    }
+
+    /// Clears every PID.
+    pub fn reset(&mut self) {
+        for p in [
+            &mut self.height,
+            &mut self.roll,
+            &mut self.pitch,
+            &mut self.yaw,
+        ] {
+            p.reset();
+        }
+    }
+
+    /// The height-channel feed-forward (rad/s or N).
+    #[must_use]
+    pub fn hover_feed_forward(&self) -> f32 {
+        self.hover_feed_forward
+    }
+
+    /// The hover rotor speed, rad/s: the feed-forward for rotor-speed mixing, `sqrt(m g / 4 b)`
+    /// for physical allocation.
+    #[must_use]
+    pub fn hover_speed_rad_s(&self) -> f32 {
+        match &self.mixer {
+            Mixer::Rpm(_) => self.hover_feed_forward,
+            Mixer::Physical(a) => {
+                (self.hover_feed_forward / (4.0 * a.allocation().thrust_coefficient())).sqrt()
+            }
+        }
+    }
+
+    /// The thrust-channel value (rad/s or N, by the mixing) that holds all four rotors at
+    /// `speed_rad_s`.
+    #[must_use]
+    pub fn thrust_channel_for_speed(&self, speed_rad_s: f32) -> f32 {
+        match &self.mixer {
+            Mixer::Rpm(_) => speed_rad_s,
+            Mixer::Physical(a) => {
+                4.0 * a.allocation().thrust_coefficient() * speed_rad_s * speed_rad_s
+            }
+        }
+    }
+
+    /// The motor limits (rad/s).
+    #[must_use]
+    pub fn motor_limits(&self) -> MotorLimits {
+        match &self.mixer {
+            Mixer::Rpm(m) => m.limits(),
+            Mixer::Physical(a) => a.limits(),
+        }
+    }
+
+    /// The four PIDs: height, roll, pitch, yaw.
+    #[must_use]
+    pub fn pids(&self) -> [&Pid; 4] {
+        [&self.height, &self.roll, &self.pitch, &self.yaw]
+    }
+
+    fn inputs(&self, sp: &LocalSetpoint, est: &LocalEstimate, dt_s: f32) -> [PidInput; 4] {
+        let i = |setpoint, measurement, rate, feed_forward| PidInput {
+            setpoint,
+            measurement,
+            rate,
+            feed_forward,
+            dt_s,
+        };
+        [
+            i(
+                sp.height_m,
+                est.height_m,
+                est.vertical_speed_m_s,
+                self.hover_feed_forward,
+            ),
+            i(sp.roll_rad, est.roll_rad, est.body_rate_rad_s[0], 0.0),
+            i(sp.pitch_rad, est.pitch_rad, est.body_rate_rad_s[1], 0.0),
+            i(sp.yaw_rad, est.yaw_rad, est.body_rate_rad_s[2], 0.0),
+        ]
+    }
+
+    fn tilt(&self, est: &LocalEstimate) -> f32 {
+        if self.physical {
+            tilt_compensation_thrust(est.roll_rad, est.pitch_rad, self.tilt_limit_rad)
+        } else {
+            tilt_compensation_speed(est.roll_rad, est.pitch_rad, self.tilt_limit_rad)
+        }
+    }
+
+    fn check(sp: &LocalSetpoint, est: &LocalEstimate) -> Result<(), LocalError> {
+        let r = est.body_rate_rad_s;
+        let ok = all_finite(&[sp.height_m, sp.roll_rad, sp.pitch_rad, sp.yaw_rad])
+            && all_finite(&[est.roll_rad, est.pitch_rad, est.yaw_rad, r[0], r[1], r[2]])
+            && all_finite(&[est.height_m, est.vertical_speed_m_s]);
+        if ok {
+            Ok(())
+        } else {
+            Err(LocalError::NonFiniteInput)
+        }
+    }
+
+    /// One control period (`dt_s` in s): rotor speeds (rad/s) within the motor limits, the
+    /// achieved channels and their limits.
+    ///
+    /// # Errors
+    /// [`LocalError::NonFiniteInput`], [`LocalError::Pid`] (dt); nothing changed.
+    pub fn update(
+        &mut self,
+        setpoint: &LocalSetpoint,
+        estimate: &LocalEstimate,
+        dt_s: f32,
+    ) -> Result<MixOutput, LocalError> {
+        self.run(setpoint, estimate, dt_s, None)
+    }
+
+    /// As [`LocalController::update`], but with the thrust channel given (already tilt
+    /// compensated, in the mixer's unit) instead of the height PID, which is left untouched:
+    /// the attitude loops fly while, for example, a take-off ramp drives the thrust.
+    ///
+    /// # Errors
+    /// As [`LocalController::update`]; a non-finite `thrust` is [`LocalError::NonFiniteInput`].
+    pub fn update_with_thrust(
+        &mut self,
+        setpoint: &LocalSetpoint,
+        estimate: &LocalEstimate,
+        dt_s: f32,
+        thrust: f32,
+    ) -> Result<MixOutput, LocalError> {
+        if !thrust.is_finite() {
+            return Err(LocalError::NonFiniteInput);
+        }
+        self.run(setpoint, estimate, dt_s, Some(thrust))
+    }
+
+    fn run(
+        &mut self,
+        setpoint: &LocalSetpoint,
+        estimate: &LocalEstimate,
+        dt_s: f32,
+        thrust: Option<f32>,
+    ) -> Result<MixOutput, LocalError> {
+        Self::check(setpoint, estimate)?;
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(LocalError::Pid(PidError::InvalidDt));
+        }
+        // Everything a PID or the mixer could reject is checked above, so the updates below
+        // cannot fail half-way: they run in place.
+        let inputs = self.inputs(setpoint, estimate, dt_s);
+        let mut u = [0.0f32; 4];
+        for (k, pid) in [
+            &mut self.height,
+            &mut self.roll,
+            &mut self.pitch,
+            &mut self.yaw,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if k == 0 && thrust.is_some() {
+                continue;
+            }
+            u[k] = pid.update_checked(&inputs[k]);
+        }
+        let k = self.tilt(estimate);
+        let t = thrust.unwrap_or(u[0] * k);
+        let demand = ChannelCommand {
+            thrust: t,
+            roll: u[1],
+            pitch: u[2],
+            yaw: u[3],
+        };
+        let out = match &self.mixer {
+            Mixer::Rpm(m) => m.mix(&demand),
+            Mixer::Physical(a) => a.allocate(&demand),
+        }
+        .map_err(LocalError::Mix)?;
+        if thrust.is_none() {
+            self.height.report_achieved(out.achieved.thrust / k);
+        }
+        self.roll.report_achieved(out.achieved.roll);
+        self.pitch.report_achieved(out.achieved.pitch);
+        self.yaw.report_achieved(out.achieved.yaw);
+        Ok(out)
+    }
+
+    /// The tilt compensation factor this controller applies for an estimate (speed or thrust
+    /// form, by the mixing).
+    #[must_use]
+    pub fn tilt_factor(&self, estimate: &LocalEstimate) -> f32 {
+        self.tilt(estimate)
+    }
+
+    /// Bumpless hand-over: seeds the four integrators so that an update with these inputs
+    /// produces `channels` (height channel before tilt compensation: `channels.thrust` is
+    /// divided by it here). Used by [`crate::FlightController`] when the take-off ramp hands
+    /// over to closed-loop flight.
+    ///
+    /// # Errors
+    /// [`LocalError::NonFiniteInput`], [`LocalError::Pid`]; nothing changed.
+    pub fn handover(
+        &mut self,
+        channels: &ChannelCommand,
+        setpoint: &LocalSetpoint,
+        estimate: &LocalEstimate,
+        dt_s: f32,
+    ) -> Result<(), LocalError> {
+        Self::check(setpoint, estimate)?;
+        let inputs = self.inputs(setpoint, estimate, dt_s);
+        let k = self.tilt(estimate);
+        let targets = [
+            channels.thrust / k,
+            channels.roll,
+            channels.pitch,
+            channels.yaw,
+        ];
+        let mut next = *self;
+        for (j, pid) in [
+            &mut next.height,
+            &mut next.roll,
+            &mut next.pitch,
+            &mut next.yaw,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            pid.handover(targets[j], &inputs[j])
+                .map_err(LocalError::Pid)?;
+        }
+        *self = next;
+        Ok(())
+    }
+}

@@ -1,0 +1,276 @@
+//! FlightController in closed loop with the quad-dynamics plant and ideal sensors derived from
+//! the true state (gyro = body rates, accelerometer = specific force, altimeter = height at
+//! 25 Hz), on the ground at first: take-off, hover, position hold at a yaw, landing, failsafe.
+
+use quad_control::{
+    FlightConfig, FlightController, FlightError, FlightMode, FlightOutput, ImuSample, PositionFix,
+    SetPoints,
+};
+use quad_dynamics::{ArDrone, Input, Model, State};
+
+const DT: f64 = 0.005;
+const G: f64 = 9.81;
+
+struct Sim {
+    model: Model,
+    state: State,
+    input: Input,
+    k: u64,
+}
+
+impl Sim {
+    fn on_ground() -> Self {
+        Self {
+            model: Model::new(ArDrone::thesis()).unwrap(),
+            state: State::default(),
+            input: Input::MotorSpeedRadS([0.0; 4]),
+            k: 0,
+        }
+    }
+
+    fn on_ground_now(&self) -> bool {
+        self.state.position_m.z <= 0.0
+    }
+
+    fn sense(&self) -> ImuSample {
+        let w = self.state.angular_velocity_body_rad_s;
+        let f = if self.on_ground_now() {
+            resting_level_g()
+        } else {
+            let f = self.model.specific_force_body(&self.state, &self.input);
+            [f.x / G, f.y / G, f.z / G]
+        };
+        ImuSample {
+            gyro_rad_s: [w.x as f32, w.y as f32, w.z as f32],
+            accel_g: f.map(|x| x as f32),
+            height_m: self.state.position_m.z as f32,
+            new_height: self.k.is_multiple_of(8),
+            dt_s: DT as f32,
+        }
+    }
+
+    fn advance(&mut self, out: &FlightOutput) {
+        self.input = Input::MotorSpeedRadS(out.motor_speed_rad_s.map(f64::from));
+        self.state = self.model.step(&self.state, &self.input, DT).unwrap();
+        if self.state.position_m.z < 0.0 {
+            // Ground contact: at rest, level.
+            let keep = self.state.position_m;
+            self.state = State {
+                position_m: keep,
+                ..State::default()
+            };
+            self.state.position_m.z = 0.0;
+        }
+        self.k += 1;
+    }
+
+    fn fix(&self) -> Option<PositionFix> {
+        // Camera fixes at 25 Hz.
+        (self.k % 8 == 4).then(|| PositionFix {
+            x_m: self.state.position_m.x as f32,
+            y_m: self.state.position_m.y as f32,
+        })
+    }
+}
+
+/// What the accelerometer reads at rest on level ground: +1 G up.
+fn resting_level_g() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+fn run(fc: &mut FlightController, sim: &mut Sim, sp: &SetPoints, seconds: f64) -> FlightOutput {
+    let mut last = fc.output();
+    for _ in 0..(seconds / DT).round() as usize {
+        let fix = sim.fix();
+        last = fc.step(&sim.sense(), sp, fix.as_ref()).unwrap();
+        sim.advance(&last);
+    }
+    last
+}
+
+#[test]
+fn takes_off_hovers_and_lands() {
+    let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+    let mut sim = Sim::on_ground();
+    let off = run(&mut fc, &mut sim, &SetPoints::default(), 0.5);
+    assert_eq!(off.mode, FlightMode::MotorsOff);
+    assert_eq!(off.motor_pwm, [0; 4]);
+
+    let sp = SetPoints {
+        height_m: 1.0,
+        ..SetPoints::default()
+    };
+    let out = run(&mut fc, &mut sim, &sp, 0.5);
+    assert_eq!(out.mode, FlightMode::TakeOff);
+    let out = run(&mut fc, &mut sim, &sp, 6.0);
+    assert_eq!(out.mode, FlightMode::Flying);
+    let z = sim.state.position_m.z;
+    println!("after take-off: z = {z:.3} m, pwm {:?}", out.motor_pwm);
+    assert!((z - 1.0).abs() < 0.02, "height {z}");
+    for p in out.motor_pwm {
+        assert!((300..=340).contains(&p), "hover pwm {p}");
+    }
+
+    let land = SetPoints {
+        height_m: 0.0,
+        ..SetPoints::default()
+    };
+    let out = run(&mut fc, &mut sim, &land, 1.0);
+    assert_eq!(out.mode, FlightMode::Landing);
+    let out = run(&mut fc, &mut sim, &land, 6.0);
+    assert_eq!(out.mode, FlightMode::MotorsOff);
+    assert_eq!(out.motor_pwm, [0; 4]);
+    assert!(sim.state.position_m.z < 0.3);
+}
+
+#[test]
+fn holds_a_position_at_any_yaw() {
+    let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+    let mut sim = Sim::on_ground();
+    let yaw = 2.0f32; // about 115 degrees: the heading-frame rotation matters
+    let climb = SetPoints {
+        height_m: 1.0,
+        yaw_rad: yaw,
+        ..SetPoints::default()
+    };
+    run(&mut fc, &mut sim, &climb, 6.0);
+    let go = SetPoints {
+        position_m: Some([1.0, -0.5]),
+        ..climb
+    };
+    let out = run(&mut fc, &mut sim, &go, 8.0);
+    let p = sim.state.position_m;
+    println!(
+        "position hold at yaw {yaw}: ({:.3}, {:.3}, {:.3}) m",
+        p.x, p.y, p.z
+    );
+    // Within 3 cm after 8 s (the integrator removes the last centimetre slowly).
+    assert!(
+        (p.x - 1.0).abs() < 0.03 && (p.y + 0.5).abs() < 0.03,
+        "position {p:?}"
+    );
+    assert!((out.estimate.yaw_rad - yaw).abs() < 0.02);
+}
+
+#[test]
+fn rejected_samples_keep_the_last_command_then_failsafe_then_off() {
+    let config = FlightConfig::ardrone();
+    let mut fc = FlightController::new(config).unwrap();
+    let mut sim = Sim::on_ground();
+    let sp = SetPoints {
+        height_m: 1.0,
+        ..SetPoints::default()
+    };
+    let flying = run(&mut fc, &mut sim, &sp, 6.0);
+    assert_eq!(flying.mode, FlightMode::Flying);
+    let before = fc;
+
+    let mut bad = sim.sense();
+    bad.gyro_rad_s[1] = f32::NAN;
+    for k in 1..config.failsafe_after_rejected {
+        let r = fc.step(&bad, &sp, None).unwrap_err();
+        assert_eq!(r.error, FlightError::NonFiniteSample);
+        assert_eq!(r.output.motor_speed_rad_s, flying.motor_speed_rad_s);
+        assert_eq!(r.output.rejected_in_a_row, k);
+        assert_eq!(r.output.estimate, flying.estimate);
+    }
+    // Nothing but the counter changed: a valid sample now gives exactly what it gives the
+    // controller that never saw the rejected ones.
+    let good = sim.sense();
+    let (mut a, mut b) = (fc, before);
+    assert_eq!(
+        a.step(&good, &sp, None).unwrap(),
+        b.step(&good, &sp, None).unwrap()
+    );
+
+    let r = fc.step(&bad, &sp, None).unwrap_err();
+    assert_eq!(r.output.mode, FlightMode::Failsafe);
+    let w = r.output.motor_speed_rad_s;
+    assert!(w.iter().all(|&x| x == w[0]), "level descent command");
+    assert!(w[0] < flying.motor_speed_rad_s.iter().copied().fold(0.0, f32::max));
+    // Valid data again during the failsafe: a closed-loop landing, even with a positive set
+    // point, and no new take-off until the set point has been <= 0.
+    let mut recover = fc;
+    let mut recover_sim = Sim {
+        model: Model::new(ArDrone::thesis()).unwrap(),
+        ..sim
+    };
+    let o = run(&mut recover, &mut recover_sim, &sp, 0.1);
+    assert_eq!(o.mode, FlightMode::Landing);
+    let o = run(&mut recover, &mut recover_sim, &sp, 8.0);
+    assert_eq!(o.mode, FlightMode::MotorsOff, "landed and stays off");
+    let o = run(&mut recover, &mut recover_sim, &SetPoints::default(), 0.1);
+    assert_eq!(o.mode, FlightMode::MotorsOff);
+    let o = run(&mut recover, &mut recover_sim, &sp, 0.1);
+    assert_eq!(o.mode, FlightMode::TakeOff, "re-armed by a zero set point");
+
+    let steps = (config.failsafe_descent_s / config.nominal_dt_s).ceil() as usize + 1;
+    let mut last = r.output;
+    for _ in 0..steps {
+        last = fc.step(&bad, &sp, None).unwrap_err().output;
+    }
+    assert_eq!(last.mode, FlightMode::MotorsOff);
+    assert_eq!(last.motor_pwm, [0; 4]);
+    // Valid data after the failsafe ran out: still off until the set point has been <= 0.
+    let o = fc.step(&sim.sense(), &sp, None).unwrap();
+    assert_eq!(o.mode, FlightMode::MotorsOff);
+}
+
+/// The hand-over from the take-off ramp to the height loop does not jump the motors.
+#[test]
+fn takeoff_hands_over_without_a_jump() {
+    let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+    let mut sim = Sim::on_ground();
+    let sp = SetPoints {
+        height_m: 1.0,
+        ..SetPoints::default()
+    };
+    let mut prev = fc.step(&sim.sense(), &sp, None).unwrap();
+    sim.advance(&prev);
+    let mut largest_step = 0.0f32;
+    let mut switched = false;
+    for _ in 0..400 {
+        let out = fc.step(&sim.sense(), &sp, None).unwrap();
+        sim.advance(&out);
+        let jump = (0..4)
+            .map(|i| (out.motor_speed_rad_s[i] - prev.motor_speed_rad_s[i]).abs())
+            .fold(0.0, f32::max);
+        if prev.mode == FlightMode::TakeOff && out.mode == FlightMode::Flying {
+            switched = true;
+            println!("hand-over step: {jump:.2} rad/s");
+            // The ramp itself moves 3054 - 2578 = 476 rad/s in 200 steps: 2.4 rad/s per step.
+            assert!(jump < 5.0, "jump at hand-over {jump} rad/s");
+        }
+        largest_step = largest_step.max(jump);
+        prev = out;
+    }
+    assert!(switched);
+    println!("largest step during take-off: {largest_step:.2} rad/s");
+}
+
+/// The same take-off and hover with the physical allocation instead of the rotor-speed mixing.
+#[test]
+fn physical_allocation_takes_off_and_hovers() {
+    let local = quad_control::LocalConfig::design_physical(
+        &ArDrone::thesis(),
+        &quad_control::LocalDesign::default(),
+    )
+    .unwrap();
+    let mut fc = FlightController::new(FlightConfig {
+        local,
+        ..FlightConfig::ardrone()
+    })
+    .unwrap();
+    let mut sim = Sim::on_ground();
+    let sp = SetPoints {
+        height_m: 1.0,
+        ..SetPoints::default()
+    };
+    let out = run(&mut fc, &mut sim, &sp, 7.0);
+    assert_eq!(out.mode, FlightMode::Flying);
+    let z = sim.state.position_m.z;
+    assert!((z - 1.0).abs() < 0.02, "height {z}");
+    for p in out.motor_pwm {
+        assert!((300..=340).contains(&p), "hover pwm {p}");
+    }
+}

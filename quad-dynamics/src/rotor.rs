@@ -302,22 +302,22 @@ impl<T: RealField + Copy> Allocation<T> {
     /// assert_relative_eq!(a.inverse_matrix(), a.matrix().try_inverse().unwrap(), max_relative = 1e-9);
     /// ```
     pub fn inverse_matrix(&self) -> Matrix4<T> {
+        // M^T diag(1/(4b^2), 1/(4k^2), 1/(4k^2), 1/(4d^2)) entry by entry: +-1/(4b), +-1/(4k),
+        // +-1/(4d). Written this way, not as M^T times the squared scales, so that no
+        // intermediate b^2 or d^2 underflows (f32 coefficients below ~1e-19 would otherwise
+        // give infinities and then NaN wrenches).
         let four = T::from_subset(&4.0);
-        let b = self.thrust_coefficient;
-        let d = self.drag_coefficient;
-        let k = self.lever();
-        let scale = [
-            T::one() / (four * b * b),
-            T::one() / (four * k * k),
-            T::one() / (four * k * k),
-            T::one() / (four * d * d),
-        ];
-        let m = self.matrix();
-        let mut inv = m.transpose();
-        for (col, s) in scale.iter().enumerate() {
-            for row in 0..4 {
-                inv[(row, col)] *= *s;
-            }
+        let inv_b = T::one() / (four * self.thrust_coefficient);
+        let inv_k = T::one() / (four * self.lever());
+        let inv_d = T::one() / (four * self.drag_coefficient);
+        let mut inv = Matrix4::zeros();
+        for motor in Motor::ALL {
+            let j = motor.index();
+            let (sx, sy) = motor.position_signs();
+            inv[(j, 0)] = inv_b;
+            inv[(j, 1)] = inv_k * sign(sy);
+            inv[(j, 2)] = -inv_k * sign(sx);
+            inv[(j, 3)] = inv_d * sign(motor.yaw_sign());
         }
         inv
     }

@@ -305,3 +305,20 @@ fn pitch_movement_slows_motors_1_and_2_not_1_and_4() {
         max_relative = 1e-9
     );
 }
+
+/// The closed-form inverse never forms b^2 or d^2: with f32 coefficients of 1e-20 and 1e-21
+/// (squares 1e-40 and 1e-42, below f32's normal range; 1 / (4 d^2) would overflow to inf) it
+/// stays finite and exact.
+#[test]
+fn inverse_is_finite_for_tiny_f32_coefficients() {
+    let a = Allocation::new(1e-20_f32, 1e-21, 0.2).unwrap();
+    let inv = a.inverse_matrix();
+    assert!(inv.iter().all(|x| x.is_finite()));
+    assert_relative_eq!(inv[(0, 0)], 0.25e20, max_relative = 1e-6);
+    assert_relative_eq!(inv[(0, 3)], 0.25e21, max_relative = 1e-6);
+    let sq = a.speed_squared_from_wrench(&Wrench::new(4e-14, 0.0, 0.0, 0.0));
+    for s in sq {
+        assert_relative_eq!(s, 1e6, max_relative = 1e-5);
+    }
+    assert_relative_eq!(a.matrix() * inv, Matrix4::identity(), epsilon = 1e-5);
+}

@@ -72,7 +72,14 @@ pub struct AccelerometerReading {
 }
 
 impl AccelerometerReading {
-    /// The same reading in m/s^2 (using [`ONE_G_M_S2`]).
+    /// The same reading in m/s^2 (`G * ONE_G_M_S2`, [`ONE_G_M_S2`] = 9.81 m/s^2).
+    ///
+    /// # Example
+    /// ```
+    /// let r = quad_sensors::AccelerometerReading { specific_force_g: [0.0, -0.5, 1.0] };
+    /// approx::assert_relative_eq!(r.specific_force_m_s2()[1], -4.905);
+    /// approx::assert_relative_eq!(r.specific_force_m_s2()[2], 9.81);
+    /// ```
     pub fn specific_force_m_s2(&self) -> [f32; 3] {
         self.specific_force_g.map(|g| g * ONE_G_M_S2)
     }

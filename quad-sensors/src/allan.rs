@@ -155,6 +155,13 @@ const EMPTY: AllanPoint = AllanPoint {
 impl AllanDeviation {
     /// Computes the curve of `samples` (any unit, e.g. rad/s) taken at `sample_rate_hz` on
     /// `grid`, using `scratch` (length >= N + 1) for the cumulative sums.
+    ///
+    /// # Errors
+    /// [`AllanError::InvalidRate`], [`AllanError::TooFewSamples`] (N < 2),
+    /// [`AllanError::ScratchTooSmall`], the grid errors ([`AllanError::InvalidGrid`],
+    /// [`AllanError::TauBeyondHalfRecord`], [`AllanError::TooManyPoints`]),
+    /// [`AllanError::NonFiniteSample`], and [`AllanError::Overflow`] when finite samples are
+    /// so large that a sum overflows. No point is ever NaN or infinite.
     pub fn compute(
         samples: &[f64],
         sample_rate_hz: f64,
@@ -202,6 +209,11 @@ impl AllanDeviation {
         for (&m, &s) in factors[..count].iter().zip(&sums[..count]) {
             let clusters = n - 2 * m + 1;
             let avar = s / (2.0 * (m as f64) * (m as f64) * clusters as f64);
+            // Finite samples whose phase or second differences overflow (e.g. +-1e308
+            // alternating: the mean is finite, 2 x_k is not): report, never return inf/NaN.
+            if !avar.is_finite() {
+                return Err(AllanError::Overflow);
+            }
             out.points[out.len] = AllanPoint {
                 tau_s: m as f64 * dt,
                 averaging_factor: m,
@@ -239,7 +251,19 @@ impl AllanDeviation {
         self.samples
     }
 
-    /// The point of smallest deviation (the thesis' "lowest point", its BS at tau).
+    /// The point of smallest deviation (the thesis' "lowest point", its BS at tau; for a
+    /// true bias instability B this floor is 0.664 B, see [`crate::FLICKER_FLOOR_FACTOR`]).
+    ///
+    /// # Example
+    /// ```
+    /// use quad_sensors::{AllanDeviation, TauGrid};
+    /// // A ramp y = k: the Allan deviation grows as tau / sqrt(2) (per unit slope), so the
+    /// // smallest point is the first, m = 1.
+    /// let y: Vec<f64> = (0..64).map(f64::from).collect();
+    /// let a = AllanDeviation::compute_alloc(&y, 1.0, TauGrid::Octave).unwrap();
+    /// assert_eq!(a.minimum().averaging_factor, 1);
+    /// approx::assert_relative_eq!(a.minimum().deviation, 0.5f64.sqrt(), max_relative = 1e-12);
+    /// ```
     pub fn minimum(&self) -> AllanPoint {
         let mut best = self.points[0];
         for p in self.points() {

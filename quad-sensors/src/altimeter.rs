@@ -93,7 +93,13 @@ pub struct AltimeterReading {
 }
 
 impl AltimeterReading {
-    /// The same reading in the driver's centimetres.
+    /// The same reading in the driver's centimetres (`100 * height_m`).
+    ///
+    /// # Example
+    /// ```
+    /// let r = quad_sensors::AltimeterReading { height_m: 1.25 };
+    /// approx::assert_relative_eq!(r.height_cm(), 125.0);
+    /// ```
     pub fn height_cm(&self) -> f32 {
         self.height_m * 100.0
     }

@@ -75,6 +75,15 @@ impl SampleClock {
         self.period_s
     }
 
+    /// Index k of the due time `t0 + k / rate` taken by the last successful [`tick`]
+    /// (0 for the first sample): consecutive readings whose indices differ by more than one
+    /// had due times skipped between them.
+    ///
+    /// [`tick`]: SampleClock::tick
+    pub(crate) fn last_index(&self) -> u64 {
+        self.next_index.saturating_sub(1)
+    }
+
     /// Whether a sample is due at `t_s` (s); advances the clock when it is. Errors (clock
     /// unchanged) when `t_s` is not finite or earlier than the previous call.
     pub fn tick(&mut self, t_s: f64) -> Result<bool, SensorError> {
@@ -97,7 +106,10 @@ impl SampleClock {
         }
         // Next due index strictly after t_s (skipped samples are dropped, not replayed).
         let k = Float::floor((t_s - self.t0_s) / self.period_s + 1e-6);
-        self.next_index = (k as u64).saturating_add(1).max(self.next_index + 1);
+        // Saturating: a finite but astronomically late t (k beyond u64) must not overflow.
+        self.next_index = (k as u64)
+            .saturating_add(1)
+            .max(self.next_index.saturating_add(1));
         Ok(true)
     }
 }

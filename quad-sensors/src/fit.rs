@@ -28,6 +28,8 @@ pub enum FitError {
         /// Its index.
         index: usize,
     },
+    /// The values are finite but so large that the sums behind the fit overflow.
+    Overflow,
 }
 
 impl fmt::Display for FitError {
@@ -40,6 +42,7 @@ impl fmt::Display for FitError {
             Self::NonFinite { index } => write!(f, "value {index} is not finite"),
             Self::DegenerateX => f.write_str("all x values are equal: slope undetermined"),
             Self::NegativeStdDev { index } => write!(f, "standard deviation {index} is negative"),
+            Self::Overflow => f.write_str("values too large: the sums behind the fit overflow"),
         }
     }
 }
@@ -99,6 +102,11 @@ fn check_pairs(x: &[f64], y: &[f64], needed: usize) -> Result<(), FitError> {
 /// `Sxx = sum (x - mean x)^2`, `Sxy = sum (x - mean x)(y - mean y)` (two passes, so the fit
 /// is accurate for data far from the origin).
 ///
+/// # Errors
+/// [`FitError::LengthMismatch`], [`FitError::TooFewPoints`] (fewer than 3),
+/// [`FitError::NonFinite`], [`FitError::DegenerateX`] (all x equal, or spread only at their
+/// rounding level), [`FitError::Overflow`] (finite values whose sums overflow). Never a NaN.
+///
 /// # Example
 /// ```
 /// let fit = quad_sensors::fit_line(&[0.0, 1.0, 2.0, 3.0], &[1.0, 3.0, 5.0, 7.0]).unwrap();
@@ -109,9 +117,17 @@ fn check_pairs(x: &[f64], y: &[f64], needed: usize) -> Result<(), FitError> {
 /// ```
 pub fn fit_line(x: &[f64], y: &[f64]) -> Result<LineFit, FitError> {
     check_pairs(x, y, 3)?;
+    // All x equal (exactly): no slope. Tested directly, because the centred sum of squares of
+    // equal values is not exactly zero when their mean rounds (x = 0.1, 0.1, 0.1).
+    if x.iter().all(|&v| v == x[0]) {
+        return Err(FitError::DegenerateX);
+    }
     let n = x.len() as f64;
     let mx = x.iter().sum::<f64>() / n;
     let my = y.iter().sum::<f64>() / n;
+    if !(mx.is_finite() && my.is_finite()) {
+        return Err(FitError::Overflow);
+    }
     let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
     for (a, b) in x.iter().zip(y) {
         let (dx, dy) = (a - mx, b - my);
@@ -119,7 +135,14 @@ pub fn fit_line(x: &[f64], y: &[f64]) -> Result<LineFit, FitError> {
         sxy += dx * dy;
         syy += dy * dy;
     }
-    if sxx.is_nan() || sxx <= 1e-300 {
+    if !(sxx.is_finite() && sxy.is_finite() && syy.is_finite()) {
+        return Err(FitError::Overflow);
+    }
+    // A spread of x at the rounding level of the x values themselves (a few ulp of the
+    // largest |x|) carries no slope information either.
+    let x_scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let ulp_spread = 4.0 * f64::EPSILON * x_scale;
+    if sxx <= n * ulp_spread * ulp_spread {
         return Err(FitError::DegenerateX);
     }
     let slope = sxy / sxx;
@@ -133,6 +156,9 @@ pub fn fit_line(x: &[f64], y: &[f64]) -> Result<LineFit, FitError> {
         })
         .sum();
     let s = Float::sqrt(sse / (n - 2.0));
+    if !(slope.is_finite() && intercept.is_finite() && s.is_finite()) {
+        return Err(FitError::Overflow);
+    }
     let r_squared = if syy > 0.0 {
         (1.0 - sse / syy).clamp(0.0, 1.0)
     } else {
@@ -314,9 +340,13 @@ pub fn noise_stats(readings: &[f64]) -> Result<NoiseStats, FitError> {
     let n = readings.len() as f64;
     let mean = readings.iter().sum::<f64>() / n;
     let ss: f64 = readings.iter().map(|r| (r - mean) * (r - mean)).sum();
+    let std_dev = Float::sqrt(ss / (n - 1.0));
+    if !(mean.is_finite() && std_dev.is_finite()) {
+        return Err(FitError::Overflow);
+    }
     Ok(NoiseStats {
         mean,
-        std_dev: Float::sqrt(ss / (n - 1.0)),
+        std_dev,
         count: readings.len(),
     })
 }
@@ -343,5 +373,8 @@ pub fn pooled_std_dev(std_devs: &[f64]) -> Result<f64, FitError> {
         }
     }
     let mean_var = std_devs.iter().map(|s| s * s).sum::<f64>() / std_devs.len() as f64;
+    if !mean_var.is_finite() {
+        return Err(FitError::Overflow);
+    }
     Ok(Float::sqrt(mean_var))
 }

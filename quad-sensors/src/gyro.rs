@@ -30,7 +30,21 @@ pub enum BiasWalk {
 }
 
 impl BiasWalk {
-    /// The equivalent rate random walk K (rad/s/sqrt(s)).
+    /// The equivalent rate random walk K (rad/s/sqrt(s)): K itself, `BS / sqrt(tau)` for the
+    /// thesis' form (equations 3.6, 3.12: per-sample step `K sqrt(dt) = BS sqrt(dt / tau)`),
+    /// or 0.
+    ///
+    /// # Errors
+    /// [`SensorError::InvalidParameter`] for a negative or non-finite K or BS,
+    /// [`SensorError::InvalidAveragingTime`] for a tau that is not finite and positive.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_sensors::BiasWalk;
+    /// // Table 3.3's yaw gyro: BS = 0.00013 rad/s at tau = 3 s.
+    /// let w = BiasWalk::BiasInstability { bias_instability_rad_s: 0.00013, averaging_time_s: 3.0 };
+    /// approx::assert_relative_eq!(w.rate_random_walk().unwrap(), 0.00013 / 3f32.sqrt(), max_relative = 1e-6);
+    /// ```
     pub fn rate_random_walk(&self) -> Result<f32, SensorError> {
         match *self {
             Self::None => Ok(0.0),
@@ -179,8 +193,20 @@ pub struct Gyro {
     per_sample: [GyroAxisPerSample; 3],
     clock: SampleClock,
     first_s: Option<f64>,
+    last_index: u64,
     walk_rad_s: [f64; 3],
     rng: NoiseRng,
+}
+
+/// The linear bias drift `d * t` (rad/s). In f64, and exactly zero without drift: an f32 (or
+/// even f64) elapsed time can overflow to infinity for absurd but finite sample times, and
+/// `0 * inf` would be NaN on the axes that do not drift.
+fn drift_rad_s(drift_rad_s2: f32, elapsed_s: f64) -> f32 {
+    if drift_rad_s2 == 0.0 {
+        0.0
+    } else {
+        (f64::from(drift_rad_s2) * elapsed_s) as f32
+    }
 }
 
 /// PCG stream of the gyro (distinct per sensor kind).
@@ -203,6 +229,7 @@ impl Gyro {
             per_sample,
             clock: SampleClock::new(config.rate_hz)?,
             first_s: None,
+            last_index: 0,
             walk_rad_s: [0.0; 3],
             rng: NoiseRng::new(seed, GYRO_STREAM),
         })
@@ -218,15 +245,29 @@ impl Gyro {
         self.per_sample
     }
 
-    /// The current walking bias b_w per axis (rad/s).
+    /// The walking bias b_w per axis (rad/s) that the next reading carries (plus the steps of
+    /// any due times skipped before it; see [`Gyro::sample`]).
     pub fn walking_bias_rad_s(&self) -> [f32; 3] {
         self.walk_rad_s.map(|w| w as f32)
     }
 
     /// Samples at time `t_s` (s) with the true body rates `true_rate_rad_s` (rad/s, body x, y,
-    /// z). Returns the measured rates (rad/s) when a sample is due; the walking bias steps
-    /// once per returned sample. Errors (state unchanged) on non-finite input or time going
-    /// backwards.
+    /// z). Returns the measured rates (rad/s) when a sample is due. The walking bias takes one
+    /// step of `sigma_b` per sample period: after each returned sample, and, when the caller
+    /// skipped due times (asked more slowly than the gyro's rate), the `j` skipped steps as
+    /// one step of `sigma_b sqrt(j)` before the next reading, so the walk's variance grows
+    /// with time (`K^2 t`) whatever the caller's rate. Errors (state unchanged) on non-finite
+    /// input or time going backwards.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_sensors::{Gyro, GyroConfig, Reading};
+    /// let mut gyro = Gyro::new(GyroConfig::thesis(), 3).unwrap();
+    /// assert!(matches!(gyro.sample(0.0, [0.0; 3]).unwrap(), Reading::Value(_)));
+    /// assert_eq!(gyro.sample(0.002, [0.0; 3]).unwrap(), Reading::NotDue); // 200 Hz: next at 5 ms
+    /// let r = gyro.sample(0.005, [0.0, 0.0, 1.0]).unwrap().value().unwrap();
+    /// approx::assert_abs_diff_eq!(r[2], 1.0, epsilon = 0.02);
+    /// ```
     pub fn sample(
         &mut self,
         t_s: f64,
@@ -239,7 +280,19 @@ impl Gyro {
             return Ok(Reading::NotDue);
         }
         let t0 = *self.first_s.get_or_insert(t_s);
-        let elapsed = (t_s - t0) as f32;
+        let elapsed_s = t_s - t0;
+        // Due times skipped since the previous reading: their walk steps, combined.
+        let index = self.clock.last_index();
+        let skipped = index.saturating_sub(self.last_index).saturating_sub(1);
+        self.last_index = index;
+        if skipped > 0 {
+            let scale = Float::sqrt(skipped as f64);
+            for i in 0..3 {
+                self.walk_rad_s[i] += f64::from(self.per_sample[i].walk_step_std_rad_s)
+                    * scale
+                    * self.rng.standard_normal_f64();
+            }
+        }
         let mut out = [0.0f32; 3];
         for i in 0..3 {
             let axis = &self.config.axes[i];
@@ -247,7 +300,7 @@ impl Gyro {
             let white = ps.white_std_rad_s * self.rng.standard_normal();
             out[i] = true_rate_rad_s[i]
                 + axis.constant_bias_rad_s
-                + axis.bias_drift_rad_s2 * elapsed
+                + drift_rad_s(axis.bias_drift_rad_s2, elapsed_s)
                 + self.walk_rad_s[i] as f32
                 + white;
             self.walk_rad_s[i] +=

@@ -11,9 +11,13 @@ use rand_pcg::Pcg32;
 /// different stream per sensor kind, so the same seed given to a gyro and an accelerometer still
 /// gives unrelated noise.
 ///
-/// Portability: PCG32 is pure integer arithmetic, and `rand_distr` computes the ziggurat's
-/// `exp`/`ln` with `libm` (its `std_math` feature is not enabled here), so one seed gives
-/// bit-identical samples on every platform.
+/// Portability: PCG32 is pure integer arithmetic and the ziggurat's fast path (about 99 % of
+/// draws) is exact table arithmetic, so one seed gives the same samples wherever the
+/// floating-point `exp` and `ln` agree. Those two are used only in the ziggurat's rare
+/// rejection and tail branches; they come from the `libm` crate in `no_std` builds, but from
+/// the platform's maths library when `rand_distr`'s `std` is on (this crate's `std` feature),
+/// so a last-bit difference between two platforms' `exp` can, rarely, change one draw and every
+/// draw after it. Same build and platform: bit-identical, always (the golden test pins it).
 ///
 /// # Example
 /// ```

@@ -195,3 +195,63 @@ fn sensors_reject_bad_configurations() {
     assert!(!SensorError::InvalidRate.to_string().is_empty());
     assert!(!AllanError::Overflow.to_string().is_empty());
 }
+
+#[test]
+fn finite_but_huge_or_rounding_level_input_is_an_error_not_a_nan() {
+    // Equal x whose mean rounds (0.1 * 3 / 3 != 0.1): the centred sum of squares is ~1e-34,
+    // not zero; the slope would be a finite ~1e16 of nonsense.
+    assert_eq!(
+        fit_line(&[0.1, 0.1, 0.1], &[1.0, 2.0, 3.0]),
+        Err(FitError::DegenerateX)
+    );
+    // x spread at the rounding level of x itself carries no slope either.
+    let x0 = 1.0e6;
+    let ulp = x0 * f64::EPSILON;
+    assert_eq!(
+        fit_line(&[x0, x0 + ulp, x0 + 2.0 * ulp], &[1.0, 2.0, 3.0]),
+        Err(FitError::DegenerateX)
+    );
+    // ... but a tiny, well-resolved spread is a normal fit (an absolute floor of 1e-300 on
+    // Sxx, as before, would call this one degenerate: Sxx = 2e-304).
+    let f = fit_line(&[1e-152, 2e-152, 3e-152], &[1.0, 2.0, 3.0]).unwrap();
+    approx::assert_relative_eq!(f.slope, 1e152, max_relative = 1e-12);
+    // Finite values whose sums overflow.
+    assert_eq!(
+        fit_line(&[-1e308, 1e308, 1e308], &[1.0, 2.0, 3.0]),
+        Err(FitError::Overflow)
+    );
+    assert_eq!(
+        fit_line(&[1.0, 2.0, 3.0], &[-1e308, 1e308, -1e308]),
+        Err(FitError::Overflow)
+    );
+    assert_eq!(noise_stats(&[1e308, -1e308]), Err(FitError::Overflow));
+    assert_eq!(pooled_std_dev(&[1e200, 1.0]), Err(FitError::Overflow));
+    assert!(!FitError::Overflow.to_string().is_empty());
+    // Allan: the mean of +-1e308 alternating is finite, its second differences are not.
+    let y: Vec<f64> = (0..8)
+        .map(|i| if i % 2 == 0 { 1e308 } else { -1e308 })
+        .collect();
+    let mut s = vec![0.0; 9];
+    assert_eq!(
+        AllanDeviation::compute(&y, 1.0, TauGrid::Octave, &mut s),
+        Err(AllanError::Overflow)
+    );
+}
+
+#[test]
+fn absurd_but_finite_times_neither_panic_nor_give_nan() {
+    // Sample times far beyond u64 sample indices and beyond f32's range of elapsed seconds:
+    // the clock saturates instead of overflowing (a debug-build panic before), and the axes
+    // without drift stay finite (f32 elapsed time was inf, and 0 * inf = NaN).
+    let mut g = Gyro::new(GyroConfig::thesis(), 4).unwrap();
+    for t in [0.0, 1e300, 1e301, 1e302, 1e302] {
+        if let Some(r) = g.sample(t, [0.0; 3]).unwrap().value() {
+            assert!(r[0].is_finite() && r[2].is_finite(), "t = {t}: {r:?}");
+            assert!(!r[1].is_nan(), "t = {t}: {r:?}");
+        }
+    }
+    let mut alt = Altimeter::new(AltimeterConfig::thesis(), 4).unwrap();
+    for t in [-1e308, 1e308, 1e308] {
+        let _ = alt.sample(t, 1.0).unwrap();
+    }
+}

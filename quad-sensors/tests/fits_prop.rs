@@ -4,7 +4,13 @@ use proptest::prelude::*;
 use quad_sensors::fit_line;
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    // Fixed seed (reproducible CI), no regression files written into the tree.
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_2012),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     /// Exact on noiseless lines: bounded slopes, intercepts and distinct x.
     #[test]

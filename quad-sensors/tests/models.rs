@@ -1,8 +1,8 @@
 //! The sensor models give the scale, offset, threshold, noise and rate they were configured with.
 
 use quad_sensors::{
-    Accelerometer, AccelerometerConfig, Altimeter, AltimeterConfig, Gyro, GyroConfig, Kinect,
-    KinectConfig, ONE_G_M_S2, Reading, SensorError, noise_stats,
+    Accelerometer, AccelerometerConfig, Altimeter, AltimeterConfig, BiasWalk, Gyro, GyroAxis,
+    GyroConfig, Kinect, KinectConfig, ONE_G_M_S2, Reading, SensorError, noise_stats,
 };
 
 const N: usize = 20_000;
@@ -74,6 +74,58 @@ fn altimeter_below_threshold_reads_the_floor() {
 }
 
 #[test]
+fn altimeter_threshold_is_the_configured_one() {
+    // Move the threshold to 1 m: 0.95 m must read the floor, 1.05 m the linear branch, each
+    // with its own noise (the thesis preset alone cannot tell a configured threshold from a
+    // hard-coded 0.26 m).
+    let c = AltimeterConfig {
+        threshold_m: 1.0,
+        ..AltimeterConfig::thesis()
+    };
+    let mut alt = Altimeter::new(c, 24).unwrap();
+    for (h, mean, sigma) in [
+        (0.95f32, c.floor_output_m, c.floor_noise_std_m),
+        (1.05, c.scale * 1.05 + c.offset_m, c.noise_std_m),
+    ] {
+        let v: Vec<f64> = (0..N)
+            .map(|k| {
+                let t = f64::from(h) * 1e5 + k as f64 / 25.0;
+                f64::from(alt.sample(t, h).unwrap().value().unwrap().height_m)
+            })
+            .collect();
+        check_stats(&v, f64::from(mean), f64::from(sigma));
+    }
+    // The thesis preset: the branch changes at 0.26 m (0.27 m floor, 1.2256 h - 0.0441 from
+    // 0.26 m on).
+    let t = AltimeterConfig::thesis();
+    assert_eq!(t.nominal_output_m(0.2599), Some(0.27));
+    approx::assert_abs_diff_eq!(
+        t.nominal_output_m(0.26).unwrap(),
+        1.2256 * 0.26 - 0.0441,
+        epsilon = 1e-6
+    );
+    assert_eq!(t.nominal_output_m(6.0001), None);
+}
+
+#[test]
+fn kinect_valid_area_is_the_fitted_range() {
+    // Equation 3.10: 1.641 < x < 3.936 and 2.009 < y < 3.837 (true positions, m).
+    let mut k = Kinect::new(KinectConfig::thesis(), 32).unwrap();
+    let mut t = 0.0;
+    let mut at = |p: [f32; 2]| {
+        t += 1.0;
+        k.sample(t, p).unwrap()
+    };
+    assert!(matches!(at([1.65, 2.9]), Reading::Value(_)));
+    assert!(matches!(at([3.93, 3.83]), Reading::Value(_)));
+    assert!(matches!(at([2.8, 2.01]), Reading::Value(_)));
+    assert_eq!(at([1.63, 2.9]), Reading::OutOfRange);
+    assert_eq!(at([3.94, 2.9]), Reading::OutOfRange);
+    assert_eq!(at([2.8, 2.0]), Reading::OutOfRange);
+    assert_eq!(at([2.8, 3.84]), Reading::OutOfRange);
+}
+
+#[test]
 fn altimeter_range_rate_and_units() {
     let mut alt = Altimeter::new(AltimeterConfig::thesis(), 23).unwrap();
     assert_eq!(alt.sample(0.0, 6.5).unwrap(), Reading::OutOfRange);
@@ -140,6 +192,45 @@ fn gyro_white_noise_and_walk_steps_have_their_sigmas() {
         max_relative = 1e-5
     );
     check_stats(&steps, 0.0, f64::from(ps[0].walk_step_std_rad_s));
+}
+
+#[test]
+fn gyro_walk_grows_with_time_when_asked_slower_than_its_rate() {
+    // A 200 Hz gyro read at 20 Hz (nine due times skipped between readings): the walking bias
+    // must still take one sigma_b step per 5 ms period, so consecutive readings differ by
+    // K sqrt(0.05 s), not K sqrt(0.005 s) (sqrt(10) = 3.2 times less, which a walk stepped
+    // only per returned reading would give).
+    let k = 1.0e-3f32; // rad/s/sqrt(s)
+    let axis = GyroAxis {
+        constant_bias_rad_s: 0.0,
+        bias_drift_rad_s2: 0.0,
+        angle_random_walk_rad_sqrt_s: 0.0,
+        bias_walk: BiasWalk::RateRandomWalk {
+            rad_s_per_sqrt_s: k,
+        },
+    };
+    let mut g = Gyro::new(
+        GyroConfig {
+            rate_hz: 200.0,
+            axes: [axis; 3],
+        },
+        12,
+    )
+    .unwrap();
+    let readings: Vec<f64> = (0..N)
+        .map(|i| {
+            f64::from(
+                g.sample(i as f64 / 20.0, [0.0; 3])
+                    .unwrap()
+                    .value()
+                    .unwrap()[0],
+            )
+        })
+        .collect();
+    let steps: Vec<f64> = readings.windows(2).map(|w| w[1] - w[0]).collect();
+    // f32 readings of a walk up to ~5 sigma_walk(1000 s) = 0.16 rad/s: rounding 1e-8, far
+    // below the 2.2e-4 steps; check_stats adds it.
+    check_stats(&steps, 0.0, f64::from(k) * 0.05f64.sqrt());
 }
 
 #[test]
@@ -251,7 +342,7 @@ fn same_seed_is_bit_identical_and_sensors_do_not_disturb_each_other() {
     assert_eq!(a, run(false));
     assert_eq!(a, run(true));
     // Golden values: the first roll reading of seed 7, pinned so a change of generator,
-    // stream or draw order shows up (the same on every platform).
+    // stream or draw order shows up (same build: the same bits on every run).
     let mut g = Gyro::new(GyroConfig::thesis(), 7).unwrap();
     let first = g.sample(0.0, [0.0; 3]).unwrap().value().unwrap();
     assert_eq!(

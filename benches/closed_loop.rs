@@ -1,0 +1,82 @@
+//! Speed of the realistic closed loop (issue 7).
+//!
+//! - `closed_loop/realistic_hover_10s`: one realistic run of 10 simulated seconds plus the
+//!   8 s take-off pre-roll (18 s in all) on one thread, 1 kHz RK4 plant, 200 Hz sensors and
+//!   FlightController, 25 Hz sonar, 30 Hz camera, recording off. Throughput is reported in
+//!   elements per second where one element is one simulated second: simulated s per wall s.
+//! - `closed_loop/realistic_circle_20s`: the same for one circle lap (28 s in all).
+//! - `flight_controller/step`: one FlightController step on a realistic hover sample, ns.
+//!
+//! ```text
+//! cargo bench -p quad --bench closed_loop
+//! ```
+
+use core::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use quad::control::{FlightConfig, FlightController, ImuSample, PositionFix, SetPoints};
+use quad::sim::{GlobalFilter, Models, Scenario, SimConfig, simulate};
+
+fn closed_loop(c: &mut Criterion) {
+    let preroll = Models::experiments().preroll_s;
+    let mut group = c.benchmark_group("closed_loop");
+    group.sample_size(20);
+    let mut hover_cfg = SimConfig::realistic(1);
+    hover_cfg.record_rate_hz = 0.0;
+    let hover = Scenario::hover(hover_cfg.clone(), 10.0);
+    group.throughput(Throughput::Elements((hover.duration_s + preroll) as u64));
+    group.bench_function("realistic_hover_10s", |b| {
+        b.iter(|| simulate(black_box(&hover)).unwrap())
+    });
+    let circle = Scenario::circle(hover_cfg, GlobalFilter::LowPass, 0.0, 1.0);
+    group.throughput(Throughput::Elements(
+        (circle.duration_s + preroll).round() as u64
+    ));
+    group.bench_function("realistic_circle_20s", |b| {
+        b.iter(|| simulate(black_box(&circle)).unwrap())
+    });
+    group.finish();
+}
+
+fn flight_controller(c: &mut Criterion) {
+    let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+    let sample = ImuSample {
+        gyro_rad_s: [1e-3, -2e-3, 5e-4],
+        accel_g: [0.01, -0.01, 1.0],
+        height_m: 1.0,
+        new_height: true,
+        dt_s: 0.005,
+    };
+    let sp = SetPoints {
+        height_m: 1.0,
+        position_m: Some([2.8, 2.9]),
+        ..SetPoints::default()
+    };
+    // Take off and fly, so the step measured is a closed-loop one.
+    for _ in 0..2000 {
+        let _ = fc.step(&sample, &sp, Some(&PositionFix { x_m: 2.8, y_m: 2.9 }));
+    }
+    let mut group = c.benchmark_group("flight_controller");
+    group.bench_function("step", |b| {
+        b.iter(|| {
+            fc.step(black_box(&sample), black_box(&sp), None)
+                .map(|o| o.motor_pwm)
+                .is_ok()
+        })
+    });
+    group.bench_function("step_with_fix", |b| {
+        let fix = PositionFix {
+            x_m: 2.81,
+            y_m: 2.9,
+        };
+        b.iter(|| {
+            fc.step(black_box(&sample), black_box(&sp), Some(black_box(&fix)))
+                .map(|o| o.motor_pwm)
+                .is_ok()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, closed_loop, flight_controller);
+criterion_main!(benches);

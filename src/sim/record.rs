@@ -1,0 +1,287 @@
+//! What a run records, and the per-run CSV writer.
+
+use std::io::{self, Write};
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::divergence::Divergence;
+use super::scenario::Scenario;
+
+/// One recorded instant of a run. Earth frame z up, body x forward, y left, z up; SI units;
+/// angles in rad. Values not available in a mode (camera before its first fix) are NaN.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Time, s.
+    pub t_s: f64,
+    /// True earth position (x, y, z), m.
+    pub position_m: [f64; 3],
+    /// True earth velocity, m/s.
+    pub velocity_m_s: [f64; 3],
+    /// True roll, pitch, yaw, rad.
+    pub euler_rad: [f64; 3],
+    /// True body rates p, q, r, rad/s.
+    pub body_rate_rad_s: [f64; 3],
+    /// Reference: earth x, y (NaN without the global loop), height, m.
+    pub ref_position_m: [f64; 3],
+    /// Reference roll, pitch (from the global loop when it is active), yaw, rad.
+    pub ref_euler_rad: [f64; 3],
+    /// Fed-back estimate of earth x, y (NaN without the global loop) and height, m.
+    pub est_position_m: [f64; 3],
+    /// Fed-back estimate of earth x, y velocity and vertical speed, m/s.
+    pub est_velocity_m_s: [f64; 3],
+    /// Fed-back estimate of roll, pitch, yaw, rad.
+    pub est_euler_rad: [f64; 3],
+    /// Filter bank, roll per local filter in the order of [`super::LocalFilter::ALL`], rad.
+    pub bank_roll_rad: [f64; 4],
+    /// Filter bank, pitch per local filter, rad.
+    pub bank_pitch_rad: [f64; 4],
+    /// Filter bank, earth x per global filter in the order of [`super::GlobalFilter::ALL`], m.
+    pub bank_x_m: [f64; 3],
+    /// Filter bank, earth y per global filter, m.
+    pub bank_y_m: [f64; 3],
+    /// Last gyro reading p, q, r, rad/s.
+    pub gyro_rad_s: [f64; 3],
+    /// Last accelerometer reading (specific force, body frame), m/s^2.
+    pub accel_m_s2: [f64; 3],
+    /// Last sonar height, m (calibrated), NaN when out of range.
+    pub sonar_m: f64,
+    /// Last camera fix x, y (calibrated), m, NaN before the first fix.
+    pub camera_m: [f64; 2],
+    /// Number of camera fixes delivered to the global loop so far (a change between two
+    /// samples marks a new fix).
+    pub camera_fixes: u64,
+    /// Rotor speeds, rad/s, motors 0..3 = front-left, front-right, rear-right, rear-left.
+    pub rotor_rad_s: [f64; 4],
+}
+
+/// The CSV header, in the order of [`Sample::values`].
+pub fn csv_columns() -> Vec<String> {
+    let mut c: Vec<String> = vec!["t_s".into()];
+    let xyz = |p: &str, u: &str| ["x", "y", "z"].map(|a| format!("{p}{a}_{u}"));
+    let rpy = |p: &str, u: &str| ["roll", "pitch", "yaw"].map(|a| format!("{p}{a}_{u}"));
+    c.extend(xyz("", "m"));
+    c.extend(xyz("v", "m_s"));
+    c.extend(rpy("", "rad"));
+    c.extend(["p_rad_s", "q_rad_s", "r_rad_s"].map(String::from));
+    c.extend(xyz("ref_", "m"));
+    c.extend(rpy("ref_", "rad"));
+    c.extend(xyz("est_", "m"));
+    c.extend(xyz("est_v", "m_s"));
+    c.extend(rpy("est_", "rad"));
+    for axis in ["roll", "pitch"] {
+        for f in super::LocalFilter::ALL {
+            c.push(format!("{}_{axis}_rad", f.name()));
+        }
+    }
+    for axis in ["x", "y"] {
+        for f in super::GlobalFilter::ALL {
+            c.push(format!("global_{}_{axis}_m", f.name()));
+        }
+    }
+    c.extend(["gyro_p_rad_s", "gyro_q_rad_s", "gyro_r_rad_s"].map(String::from));
+    c.extend(["accel_x_m_s2", "accel_y_m_s2", "accel_z_m_s2"].map(String::from));
+    c.push("sonar_m".into());
+    c.extend(["camera_x_m", "camera_y_m", "camera_fixes"].map(String::from));
+    c.extend((0..4).map(|i| format!("rotor{i}_rad_s")));
+    c
+}
+
+impl Sample {
+    /// All values in the order of [`csv_columns`].
+    pub fn values(&self) -> Vec<f64> {
+        let mut v = Vec::with_capacity(64);
+        v.push(self.t_s);
+        for a in [
+            self.position_m,
+            self.velocity_m_s,
+            self.euler_rad,
+            self.body_rate_rad_s,
+            self.ref_position_m,
+            self.ref_euler_rad,
+            self.est_position_m,
+            self.est_velocity_m_s,
+            self.est_euler_rad,
+        ] {
+            v.extend(a);
+        }
+        v.extend(self.bank_roll_rad);
+        v.extend(self.bank_pitch_rad);
+        v.extend(self.bank_x_m);
+        v.extend(self.bank_y_m);
+        v.extend(self.gyro_rad_s);
+        v.extend(self.accel_m_s2);
+        v.push(self.sonar_m);
+        v.extend(self.camera_m);
+        v.push(self.camera_fixes as f64);
+        v.extend(self.rotor_rad_s);
+        v
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The run reached its duration.
+    Completed,
+    /// The run stopped early; the recorded samples end before the divergence (none holds a
+    /// NaN).
+    Diverged(Divergence),
+}
+
+/// A finished run: the scenario, the recorded samples, how it ended, and the filters' last
+/// internal values that the summary needs.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// The scenario that was flown.
+    pub scenario: Scenario,
+    /// Recorded samples at the scenario's record rate.
+    pub samples: Vec<Sample>,
+    /// Completed or diverged.
+    pub outcome: Outcome,
+    /// Simulated time reached, s.
+    pub end_time_s: f64,
+}
+
+impl Run {
+    /// True when the run completed.
+    pub fn completed(&self) -> bool {
+        matches!(self.outcome, Outcome::Completed)
+    }
+
+    /// One column of the samples (by accessor), from `from_s` on.
+    pub fn series(&self, from_s: f64, f: impl Fn(&Sample) -> f64) -> (Vec<f64>, Vec<f64>) {
+        self.samples
+            .iter()
+            .filter(|s| s.t_s >= from_s)
+            .map(|s| (s.t_s, f(s)))
+            .unzip()
+    }
+
+    /// Write the samples as CSV (header row, then one row per sample; full f64 precision via
+    /// Rust's shortest round-trip formatting, NaN written as `NaN`).
+    pub fn write_csv(&self, out: &mut impl Write) -> io::Result<()> {
+        writeln!(out, "{}", csv_columns().join(","))?;
+        let mut line = String::with_capacity(1024);
+        for s in &self.samples {
+            line.clear();
+            for (i, v) in s.values().iter().enumerate() {
+                if i > 0 {
+                    line.push(',');
+                }
+                line.push_str(&v.to_string());
+            }
+            writeln!(out, "{line}")?;
+        }
+        Ok(())
+    }
+
+    /// The run as a replay flight log ([`crate::replay::FlightLog`]) named `name`: time, true
+    /// position and attitude, the reference position (when the run has a position reference;
+    /// the height reference otherwise at the start point), the camera fixes as they arrive,
+    /// and the motor commands as fractions of full scale (through the thesis' motor map).
+    ///
+    /// # Errors
+    /// [`crate::replay::LogError`] when the run has no sample (a run that diverged at once).
+    ///
+    /// # Example
+    /// ```
+    /// use quad::sim::{Scenario, SimConfig, simulate};
+    /// let run = simulate(&Scenario::hover(SimConfig::perfect(), 1.0)).unwrap();
+    /// let log = run.to_flight_log("hover").unwrap();
+    /// assert_eq!(log.samples.len(), run.samples.len());
+    /// approx::assert_relative_eq!(log.samples[0].position_m[2], 1.0, epsilon = 1e-9);
+    /// ```
+    pub fn to_flight_log(
+        &self,
+        name: &str,
+    ) -> Result<crate::replay::FlightLog, crate::replay::LogError> {
+        let map = quad_dynamics::MotorMap::<f64>::thesis();
+        let mut log = crate::replay::FlightLog::new(name);
+        let mut fixes = 0;
+        let start = self.scenario.initial_position_m;
+        for s in &self.samples {
+            let mut f = crate::replay::FlightSample::new(s.t_s, s.position_m, s.euler_rad);
+            let r = s.ref_position_m;
+            f.reference_m = Some(if r[0].is_finite() && r[1].is_finite() {
+                r
+            } else {
+                [start[0], start[1], r[2]]
+            })
+            .filter(|r| r.iter().all(|v| v.is_finite()));
+            if s.camera_fixes != fixes && s.camera_m.iter().all(|v| v.is_finite()) {
+                f.camera_fix_m = Some([s.camera_m[0], s.camera_m[1], s.position_m[2]]);
+            }
+            fixes = s.camera_fixes;
+            let mut m = [0.0; 4];
+            for (k, w) in s.rotor_rad_s.iter().enumerate() {
+                m[k] = if *w > 0.0 {
+                    map.saturating_command_from_motor_speed_rad_s(*w)
+                        .map_or(0.0, |(c, _)| c)
+                        .clamp(0.0, 511.0)
+                        / 511.0
+                } else {
+                    0.0
+                };
+            }
+            f.motor_commands = Some(m);
+            log.push(f)?;
+        }
+        log.validate()?;
+        Ok(log)
+    }
+
+    /// Write the CSV to `path` (parent directories are created).
+    pub fn write_csv_file(&self, path: &Path) -> io::Result<()> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        let mut f = io::BufWriter::new(std::fs::File::create(path)?);
+        self.write_csv(&mut f)?;
+        f.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_and_values_have_the_same_length() {
+        assert_eq!(csv_columns().len(), Sample::default().values().len());
+        let cols = csv_columns();
+        let mut sorted = cols.clone();
+        sorted.sort();
+        sorted.dedup();
+        assert_eq!(sorted.len(), cols.len(), "duplicate column names");
+    }
+
+    #[test]
+    fn csv_round_trips_values() {
+        let s = Sample {
+            t_s: 0.005,
+            position_m: [2.8, 2.9, 1.0],
+            euler_rad: [0.1, -0.2, 0.3],
+            sonar_m: 1.234_567_890_123,
+            ..Sample::default()
+        };
+        let run = Run {
+            scenario: super::super::Scenario::height_steps(super::super::SimConfig::perfect()),
+            samples: vec![s, s],
+            outcome: Outcome::Completed,
+            end_time_s: 0.01,
+        };
+        let mut buf = Vec::new();
+        run.write_csv(&mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 3);
+        let cols: Vec<&str> = lines[0].split(',').collect();
+        let vals: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
+        let i = cols.iter().position(|c| *c == "sonar_m").unwrap();
+        assert_eq!(vals[i], 1.234_567_890_123);
+        let j = cols.iter().position(|c| *c == "pitch_rad").unwrap();
+        assert_eq!(vals[j], -0.2);
+    }
+}

@@ -348,6 +348,16 @@ fn page_loads_without_console_errors() {
     assert_eq!(state_attr(dom, "data-t").as_deref(), Some("3"));
     assert_eq!(state_attr(dom, "data-playing").as_deref(), Some("0"));
 
+    // Opened without `paused`, the player plays. (Whether the clock then advances is not
+    // asserted: headless Chromium produces animation frames on a real-time schedule that a
+    // loaded machine can starve within the virtual-time budget, so such a check would be
+    // flaky; scrubbing, below, renders synchronously and is checked.)
+    let run = run_chromium(&browser, &dir, &page, "speed=2", &["--dump-dom".into()]);
+    assert_eq!(
+        state_attr(&run.stdout, "data-playing").as_deref(),
+        Some("1")
+    );
+
     // The same detectors do see errors: a page with a script error, a console.error and a load
     // blocked by the content security policy.
     let bad = dir.join("bad.html");
@@ -482,6 +492,34 @@ fn scrubbing_changes_the_picture() {
     assert!(late.blob(BLUE, new, 20.0, 8).0 >= 30);
     assert_eq!(late.blob(BLUE, old, 20.0, 8).0, 0);
     assert!(early.blob(BLUE, old, 20.0, 8).0 >= 30);
+
+    // Scrubbing with the time slider itself (the control a user drags), not the URL hash: the
+    // page opens paused at t = 1 s, a script moves the slider to 6 s and fires its `input`
+    // event, as a drag does. The picture must then be the t = 6 s one.
+    let scrubbed = dir.join("scrubbed.html");
+    std::fs::write(
+        &scrubbed,
+        std::fs::read_to_string(&page).unwrap().replace(
+            "</body>",
+            "<script>(function () { const s = document.getElementById('slider'); \
+             s.value = '6'; s.dispatchEvent(new Event('input')); })();</script>\n</body>",
+        ),
+    )
+    .unwrap();
+    let hash = format!("t=1&paused=1&{CAMERA_HASH}");
+    let run = run_chromium(&browser, &dir, &scrubbed, &hash, &["--dump-dom".into()]);
+    assert_eq!(state_attr(&run.stdout, "data-t").as_deref(), Some("6"));
+    assert_eq!(body_attr(&run.stdout, "data-errors").as_deref(), Some("0"));
+    let shot = screenshot(&browser, &dir, &scrubbed, &hash, "scrubbed");
+    assert!(
+        shot.blob(BLUE, new, 20.0, 8).0 >= 30,
+        "slider: drone not at t = 6 s"
+    );
+    assert_eq!(
+        shot.blob(BLUE, old, 20.0, 8).0,
+        0,
+        "slider: drone still at t = 1 s"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

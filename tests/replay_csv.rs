@@ -115,7 +115,7 @@ fn missing_required_columns_are_named() {
         );
         let err = read(&text).unwrap_err();
         assert!(
-            matches!(err, CsvError::MissingColumn { column } if column == missing),
+            matches!(err, CsvError::MissingColumn { row: 1, column } if column == missing),
             "{missing}: {err:?}"
         );
         assert_eq!(
@@ -123,13 +123,38 @@ fn missing_required_columns_are_named() {
             format!("header (row 1): missing column `{missing}`")
         );
     }
+    // The header's own line is named, after comment lines and a byte-order mark.
+    let err = read(
+        "\u{feff}# exported\n# by hand\ntime_s,x_m,y_m,roll_rad,pitch_rad,yaw_rad\n0,0,0,0,0,0\n",
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            CsvError::MissingColumn {
+                row: 3,
+                column: "z_m"
+            }
+        ),
+        "{err:?}"
+    );
+    assert_eq!(err.to_string(), "header (row 3): missing column `z_m`");
+    // A byte-order mark before the header itself is not part of the first column's name.
+    let log = read(&format!("\u{feff}{HEADER}\n0,0,0,1,0,0,0\n")).unwrap();
+    assert_eq!(log.samples[0].position_m, [0.0, 0.0, 1.0]);
 }
 
 #[test]
 fn a_partial_optional_group_is_an_error() {
     let err = read(&format!("{HEADER},ref_x_m,ref_y_m\n0,0,0,0,0,0,0,1,1\n")).unwrap_err();
     assert!(
-        matches!(err, CsvError::MissingColumn { column: "ref_z_m" }),
+        matches!(
+            err,
+            CsvError::MissingColumn {
+                row: 1,
+                column: "ref_z_m"
+            }
+        ),
         "{err:?}"
     );
     let err = read(&format!(
@@ -137,7 +162,13 @@ fn a_partial_optional_group_is_an_error() {
     ))
     .unwrap_err();
     assert!(
-        matches!(err, CsvError::MissingColumn { column: "motor2" }),
+        matches!(
+            err,
+            CsvError::MissingColumn {
+                row: 1,
+                column: "motor2"
+            }
+        ),
         "{err:?}"
     );
     // A row with part of a group filled names the empty cell.
@@ -254,7 +285,7 @@ fn other_bad_cells_and_shapes() {
         "row 2, column `motor2`: motor command 1.5 is outside 0..=1"
     );
     assert!(
-        matches!(read(&format!("{HEADER},x_m\n")).unwrap_err(), CsvError::DuplicateColumn { column } if column == "x_m")
+        matches!(read(&format!("# c\n{HEADER},x_m\n")).unwrap_err(), CsvError::DuplicateColumn { row: 2, column } if column == "x_m")
     );
     assert!(matches!(read("").unwrap_err(), CsvError::NoHeader));
     assert!(matches!(
@@ -350,4 +381,39 @@ fn names_cannot_break_out_of_the_page() {
     assert!(html.contains("&lt;b&gt;title&lt;/b&gt;"));
     // Exactly the three script elements of the page.
     assert_eq!(html.matches("</script>").count(), 3);
+}
+
+/// The page's inline data is valid JSON whatever finite values a log holds (huge ones included:
+/// JSON has no `inf`), and it carries the samples at 1e-6 resolution.
+#[test]
+fn page_data_is_valid_json_for_any_finite_values() {
+    let mut log = FlightLog::new("extremes");
+    log.push(FlightSample::new(0.0, [1e305, -1e305, 1.0], [0.0; 3]))
+        .unwrap();
+    log.push(FlightSample::new(
+        1.0,
+        [0.1234567, 5e-7, 1.0],
+        [-0.0, 0.0, 3.0],
+    ))
+    .unwrap();
+    let options = ReplayOptions {
+        // A fitted view of such a box is out of range; an explicit one is not.
+        camera: Some(quad::replay::OrbitCamera {
+            target_m: [0.0, 0.0, 1.0],
+            azimuth_rad: 0.0,
+            elevation_rad: 0.5,
+            distance_m: 5.0,
+            fov_y_rad: 0.8,
+        }),
+        ..ReplayOptions::default()
+    };
+    let html = html_string(&[&log], &options).unwrap();
+    let start = html.find("id=\"flight-data\">").unwrap() + "id=\"flight-data\">".len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&html[start..end]).expect("valid JSON");
+    let p = &data["flights"][0]["p"];
+    assert_eq!(p[0].as_f64(), Some(1e305));
+    assert_eq!(p[1].as_f64(), Some(-1e305));
+    assert_eq!(p[3].as_f64(), Some(0.123457));
+    assert_eq!(p[4].as_f64(), Some(1e-6));
 }

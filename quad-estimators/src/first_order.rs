@@ -24,7 +24,8 @@ impl FirstOrder {
     }
 }
 
-/// Coefficients precomputed for a fixed sample period (NaN period: none).
+/// Coefficients precomputed for a fixed sample period (period 0: none, so `step` is refused
+/// by the `dt > 0` check and `update` never matches it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Cached<C> {
     pub(crate) period_s: f32,

@@ -205,6 +205,19 @@ impl<const N: usize> RegressionDerivative<N> {
     }
 }
 
+/// Largest ratio `Σ x² / Σ (x - x̄)²` of the timed regression's running sums (with the square of
+/// a sample that has just left them in place of `Σ x²` when larger) before they are re-summed
+/// exactly relative to the newest sample: the relative rounding of the centred sum
+/// `Σ x² - (Σ x)² / n` is about `f32::EPSILON` times this ratio, so 1000 keeps it near 1e-4.
+/// Uniform sampling stays below 30 (times at most `2 N` periods from the base, spread over
+/// `N`), so the exact re-summation runs only after a gap (a large `dt`) or extreme jitter.
+const REBASE_RATIO: f32 = 1000.0;
+
+/// A step longer than this many times the timed regression's window span is a gap: the window
+/// is re-summed relative to the new sample (O(N), once per gap). Uniform sampling has steps
+/// of at most the span (`N >= 2`), so only a gap or jitter by a factor 4 triggers it.
+const GAP_FACTOR: f32 = 4.0;
+
 /// Slope of the least-squares line through the last `N` samples against their timestamps,
 /// in units per second: the variant of [`RegressionDerivative`] for jittery sampling.
 ///
@@ -215,10 +228,13 @@ impl<const N: usize> RegressionDerivative<N> {
 ///
 /// which does not depend on the time origin. Times are kept relative to a base that moves
 /// forward every `N` samples, so `f32` precision does not decay over long runs, and exact sums
-/// replace the running ones every `N` samples (O(1) work per sample, no drift).
+/// replace the running ones every `N` samples (O(1) work per sample, no drift). When the times
+/// drift far from that base compared with their spread (after a long gap), the window is
+/// re-summed once relative to its newest sample (O(N)), so the fit stays exact.
 ///
 /// - Very large `dt` (a dropped run of samples) is valid: the fit then spans the gap and
-///   returns the mean slope across it; the window forgets the gap after `N - 1` more samples.
+///   returns the mean slope across it; the window forgets the gap after `N - 1` more samples
+///   and is then exact on the new samples again.
 /// - `N >= 2` is checked at compile time. Size: `8 N + 64` bytes on 64-bit targets, `8 N + 52` on 32-bit.
 ///
 /// # Example
@@ -290,6 +306,97 @@ impl<const N: usize> TimedRegressionDerivative<N> {
         *self = Self::new();
     }
 
+    /// Time from the oldest to the newest sample of the window, s (0 with one sample). The
+    /// newest `fresh_n` samples hold times relative to the cycle's base, older ones relative to
+    /// the running base; the newest sample is at `t_fresh` and `t_run` in those frames.
+    fn span(&self) -> f32 {
+        if self.count == 0 {
+            return 0.0;
+        }
+        let oldest = (self.head + N - self.count) % N;
+        if self.count - 1 < self.fresh_n {
+            self.t_fresh - self.xs[oldest]
+        } else {
+            self.t_run - self.xs[oldest]
+        }
+    }
+
+    /// Re-expresses every time of the window relative to the newest sample and replaces the
+    /// running sums by exact ones (O(N); only after a gap, see [`REBASE_RATIO`]). The newest
+    /// `fresh_n` samples hold times relative to the cycle's base, the older ones relative to
+    /// the running base; both are made relative to the newest sample in their own frame, so
+    /// the closely spaced recent samples keep their precision. The cycle restarts empty, as
+    /// just after an adoption.
+    fn rebase(&mut self) {
+        let newest = (self.head + N - 1) % N;
+        let (run_new, fresh_new) = (self.t_run, self.t_fresh);
+        let (mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0);
+        for age in 0..self.count {
+            let i = (newest + N - age) % N;
+            let x = if age < self.fresh_n {
+                self.xs[i] - fresh_new
+            } else {
+                self.xs[i] - run_new
+            };
+            let y = self.ys[i];
+            self.xs[i] = x;
+            sx += x;
+            sy += y;
+            sxx += x * x;
+            sxy += x * y;
+        }
+        self.sx = sx;
+        self.sy = sy;
+        self.sxx = sxx;
+        self.sxy = sxy;
+        self.t_run = 0.0;
+        self.fx = 0.0;
+        self.fy = 0.0;
+        self.fxx = 0.0;
+        self.fxy = 0.0;
+        self.t_fresh = 0.0;
+        self.fresh_n = 0;
+    }
+
+    /// Fills the window with `N` samples `sample_period_s` apart on the line of value `value`
+    /// (its newest sample) and slope `derivative_per_s` (units per second), so the next
+    /// updates continue from that estimate without a start-up transient.
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFiniteMeasurement`] if `value` or `derivative_per_s` is not finite
+    /// (or the extrapolated window overflows), [`EstimatorError::InvalidTimeStep`] for a
+    /// `sample_period_s` that is not finite and > 0, [`EstimatorError::NonFiniteResult`] if
+    /// the period is too small to separate the times in `f32`. The estimator is then unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_estimators::TimedRegressionDerivative;
+    /// let mut d = TimedRegressionDerivative::<3>::new();
+    /// d.reset_to(1.0, 0.5, 0.04).unwrap();
+    /// approx::assert_relative_eq!(d.derivative().unwrap(), 0.5, max_relative = 1e-4);
+    /// let v = d.update(1.0 + 0.5 * 0.05, 0.05).unwrap().unwrap();
+    /// approx::assert_relative_eq!(v, 0.5, max_relative = 1e-4);
+    /// ```
+    pub fn reset_to(
+        &mut self,
+        value: f32,
+        derivative_per_s: f32,
+        sample_period_s: f32,
+    ) -> Result<(), EstimatorError> {
+        check_meas(value)?;
+        check_meas(derivative_per_s)?;
+        check_dt(sample_period_s)?;
+        let mut next = Self::new();
+        let step = derivative_per_s * sample_period_s;
+        for i in 0..N {
+            let y = value - step * (N - 1 - i) as f32;
+            check_meas(y)?;
+            next.update(y, sample_period_s)?;
+        }
+        *self = next;
+        Ok(())
+    }
+
     /// Samples in the window (`0..=N`).
     pub fn len(&self) -> usize {
         self.count
@@ -324,15 +431,22 @@ impl<const N: usize> TimedRegressionDerivative<N> {
         check_meas(y)?;
         check_dt(dt_s)?;
         let mut n = *self;
+        // A step much longer than the window's span (a gap): re-sum relative to this sample
+        // right after adding it, before later small steps are added to a large time and lose
+        // their precision.
+        let gap = n.count >= 1 && dt_s > GAP_FACTOR * n.span();
         let x_run = if n.count == 0 { 0.0 } else { n.t_run + dt_s };
         let x_fresh = if n.fresh_n == 0 {
             0.0
         } else {
             n.t_fresh + dt_s
         };
+        // The largest squared time that leaves the sums in this step: its rounding stays in them.
+        let mut removed_sq = 0.0_f32;
         if n.count == N {
             // The oldest sample belongs to the previous cycle: stored relative to the running base.
             let (xo, yo) = (n.xs[n.head], n.ys[n.head]);
+            removed_sq = xo * xo;
             n.sx -= xo;
             n.sy -= yo;
             n.sxx -= xo * xo;
@@ -367,6 +481,15 @@ impl<const N: usize> TimedRegressionDerivative<N> {
             n.fxy = 0.0;
             n.t_fresh = 0.0;
             n.fresh_n = 0;
+        }
+        let magnitude = n.sxx.max(removed_sq);
+        let centred = n.sxx - n.sx * n.sx / n.count as f32;
+        let cancels = centred.is_nan() || magnitude > REBASE_RATIO * centred;
+        if gap || (n.count >= 2 && cancels) {
+            // After a gap, when the times sit far from the running base compared with their
+            // spread, or when a far sample has just left the sums (its rounding stays in
+            // them), the centred sums would cancel catastrophically: re-sum exactly.
+            n.rebase();
         }
         let d = n.derivative();
         let sums_ok = [n.sx, n.sy, n.sxx, n.sxy, n.t_run, n.t_fresh]

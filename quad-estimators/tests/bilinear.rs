@@ -315,3 +315,31 @@ fn large_dt_does_not_ring() {
     assert_relative_eq!(e.position_m, 2.0);
     assert_relative_eq!(e.velocity_m_s, 0.0);
 }
+
+/// Erratum (4.27, 4.28): `alpha_1 = (2 tau_1 - T)/(2 tau_1 + T)` is the discrete pole (the
+/// impulse response decays by exactly that factor per sample), it lies in `[0, 1)` only for
+/// `T <= 2 tau_1` and turns negative beyond (the thesis says it "has to be within [0, 1]"), and
+/// `alpha_1 = 1` would be an infinite time constant, so `from_alpha` refuses it.
+#[test]
+fn low_pass_alpha_is_the_discrete_pole() {
+    let (tau, t) = (0.2_f32, 0.05_f32);
+    let alpha = (2.0 * tau - t) / (2.0 * tau + t);
+    let mut f = LowPass::from_alpha(alpha, t).unwrap();
+    assert_relative_eq!(f.time_constant_s(), tau, max_relative = 1e-5);
+    f.reset(0.0).unwrap();
+    let h: Vec<f32> = (0..6)
+        .map(|k| f.update(if k == 0 { 1.0 } else { 0.0 }, t).unwrap())
+        .collect();
+    for k in 1..5 {
+        // Absolute 1e-6: rounding of a unit impulse response (see the coefficient checks).
+        assert_relative_eq!(h[k + 1], alpha * h[k], epsilon = 1e-6);
+    }
+    // T > 2 tau_1: the thesis' alpha_1 is negative, outside its stated range.
+    let t_long = 3.0 * tau;
+    assert!((2.0 * tau - t_long) / (2.0 * tau + t_long) < 0.0);
+    assert!(LowPass::from_alpha(-0.2, t).is_err());
+    assert_eq!(
+        LowPass::from_alpha(1.0, t),
+        Err(EstimatorError::InvalidParameter { name: "alpha" })
+    );
+}

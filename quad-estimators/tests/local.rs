@@ -194,3 +194,27 @@ fn angle_filter_dispatches() {
     );
     assert_relative_eq!(a.angle_rad(), 0.25);
 }
+
+/// The alpha form is 4.14 (with `Theta_{k-1}`) and 4.15 literally: `Theta_k = alpha A_k +
+/// (1 - alpha) (Theta_{k-1} + T g_k)`, `alpha = 2T/(2 tau + T)`, written out here in f64 and
+/// run on random rates, angles and jittery steps. A gyro term not scaled by `1 - alpha`, or
+/// alpha taken as the gyro weight, misses by far more than the f32 rounding allowed (1e-5 rad
+/// over angles of order 1 rad: a few f32 roundings per step, damped by the filter).
+#[test]
+fn alpha_form_is_4_14_literally() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(414);
+    let tau = 0.4_f32;
+    let mut f = AlphaComplementaryFilter::new(tau).unwrap();
+    f.reset(0.2).unwrap();
+    let mut theta = 0.2_f64;
+    for _ in 0..5000 {
+        let g = rng.random_range(-2.0_f32..2.0);
+        let a = rng.random_range(-0.5_f32..0.5);
+        let t = rng.random_range(0.002_f32..0.02);
+        let alpha = 2.0 * t as f64 / (2.0 * tau as f64 + t as f64);
+        theta = alpha * a as f64 + (1.0 - alpha) * (theta + t as f64 * g as f64);
+        let got = f.update(g, a, t).unwrap();
+        assert!((got as f64 - theta).abs() < 1e-5, "{got} vs 4.14's {theta}");
+    }
+}

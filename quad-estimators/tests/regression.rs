@@ -16,10 +16,12 @@ fn cfg() -> Config {
 
 /// f32 rounding bound for the slope of a window of values up to `ymax`: the centred sum
 /// `Σxy - Σx Σy / n` carries an absolute error of a few `eps * n² * ymax`, divided by
-/// `Σ(x - x̄)² = n (n² - 1)/12` and by `T`. 64 covers the constants with margin; the
-/// comparison is also allowed 1e-5 relative to the slope itself.
+/// `Σ(x - x̄)² = n (n² - 1)/12` and by `T`. The constant: these cases need between 2 and 4
+/// (measured: 2 fails one case, 4 passes all); 16 leaves a factor 4 of margin while a wrong
+/// slope formula (or a `* T` for `/ T`) misses by orders of magnitude more. The comparison is
+/// also allowed 1e-5 relative to the slope itself.
 fn tol(ymax: f32, n: usize, t: f32) -> f32 {
-    64.0 * f32::EPSILON * ymax * 12.0 / n as f32 / t
+    16.0 * f32::EPSILON * ymax * 12.0 / n as f32 / t
 }
 
 macro_rules! ramp_exact_for {
@@ -144,7 +146,7 @@ fn no_drift_over_a_long_run() {
         if k % 997 == 0 && k >= 4 {
             let ys: Vec<f64> = hist[hist.len() - 5..].iter().map(|&h| h as f64).collect();
             let want = ls_slope(&[0.0, 1.0, 2.0, 3.0, 4.0], &ys) / 0.04;
-            // tol(): values up to 101, N = 5, T = 0.04 (about 0.6 units/s at f32) -- the
+            // tol(): values up to 101, N = 5, T = 0.04 (about 0.12 units/s) -- the
             // slopes themselves are up to ~25 units/s.
             assert!(
                 (v.unwrap() as f64 - want).abs() <= tol(101.0, 5, 0.04) as f64,
@@ -182,4 +184,65 @@ fn large_dt_gives_mean_slope_across_gap() {
     w.update(0.0, 0.04).unwrap();
     let v = w.update(5.0, 1000.0).unwrap().unwrap();
     assert_relative_eq!(v, 0.005, max_relative = 1e-6);
+}
+
+#[test]
+fn timed_reset_to_continues_a_line_and_refuses_bad_input() {
+    use quad_estimators::EstimatorError;
+    let mut d = TimedRegressionDerivative::<4>::new();
+    d.reset_to(2.0, -0.3, 0.05).unwrap();
+    assert_eq!(d.len(), 4);
+    assert_relative_eq!(d.derivative().unwrap(), -0.3, max_relative = 1e-4);
+    let v = d.update(2.0 - 0.3 * 0.03, 0.03).unwrap().unwrap();
+    assert_relative_eq!(v, -0.3, max_relative = 1e-3);
+    let before = d;
+    assert_eq!(
+        d.reset_to(f32::NAN, 0.0, 0.05),
+        Err(EstimatorError::NonFiniteMeasurement)
+    );
+    assert_eq!(
+        d.reset_to(1.0, 0.0, 0.0),
+        Err(EstimatorError::InvalidTimeStep)
+    );
+    assert_eq!(
+        d.reset_to(1.0, f32::MAX, 1e30),
+        Err(EstimatorError::NonFiniteMeasurement)
+    );
+    assert_eq!(d, before);
+}
+
+/// After a long gap (a large `dt`), the timed fit spans the gap, then forgets it and is exact
+/// again on the new samples, for gaps far longer than the window (whose times would otherwise
+/// sit far from the running base and cancel catastrophically: before the fix every later
+/// update was refused with `NonFiniteResult`).
+#[test]
+fn timed_regression_recovers_after_a_long_gap() {
+    fn run<const N: usize>(gap: f32) {
+        let mut d = TimedRegressionDerivative::<N>::new();
+        let dt = 0.04_f32;
+        for k in 0..7 {
+            d.update(1.0 + 0.1 * dt * k as f32, dt).unwrap();
+        }
+        // The first sample after the gap, then a ramp of -0.3 units/s from it.
+        for k in 0..20 {
+            let y = 5.0 - 0.3 * dt * k as f32;
+            let v = d
+                .update(y, if k == 0 { gap } else { dt })
+                .unwrap_or_else(|e| panic!("N = {N}, gap {gap} s, sample {k}: {e}"))
+                .unwrap();
+            if k + 1 >= N {
+                // Only post-gap samples in the window: exact to f32 rounding of values ~5 over
+                // spacings of 0.04 s (1e-3 relative of the slope is ~200 times that).
+                assert!(
+                    (v + 0.3).abs() <= 3e-4,
+                    "N = {N}, gap {gap} s, sample {k}: {v}"
+                );
+            }
+        }
+    }
+    for gap in [10.0, 1e3, 1e6, 1e8, 1e15] {
+        run::<2>(gap);
+        run::<3>(gap);
+        run::<5>(gap);
+    }
 }

@@ -19,11 +19,15 @@ pub enum CsvError {
     NoHeader,
     /// A required column, or one column of an optional group that is partly present, is missing.
     MissingColumn {
+        /// 1-based line number of the header (after any `#` comment lines).
+        row: usize,
         /// The missing column's name.
         column: &'static str,
     },
     /// A column name appears twice in the header.
     DuplicateColumn {
+        /// 1-based line number of the header.
+        row: usize,
         /// The repeated name.
         column: String,
     },
@@ -90,11 +94,11 @@ impl fmt::Display for CsvError {
         match self {
             Self::Io(e) => write!(f, "flight log I/O error: {e}"),
             Self::NoHeader => write!(f, "the flight log CSV is empty: no header line"),
-            Self::MissingColumn { column } => {
-                write!(f, "header (row 1): missing column `{column}`")
+            Self::MissingColumn { row, column } => {
+                write!(f, "header (row {row}): missing column `{column}`")
             }
-            Self::DuplicateColumn { column } => {
-                write!(f, "header: column `{column}` appears twice")
+            Self::DuplicateColumn { row, column } => {
+                write!(f, "header (row {row}): column `{column}` appears twice")
             }
             Self::FieldCount {
                 row,
@@ -153,6 +157,7 @@ impl From<io::Error> for CsvError {
 
 /// Column indices of an optional group of `N` columns, if present.
 fn group<const N: usize>(
+    row: usize,
     header: &[&str],
     names: [&'static str; N],
     required: bool,
@@ -164,7 +169,10 @@ fn group<const N: usize>(
     }
     let mut out = [0; N];
     for i in 0..N {
-        out[i] = found[i].ok_or(CsvError::MissingColumn { column: names[i] })?;
+        out[i] = found[i].ok_or(CsvError::MissingColumn {
+            row,
+            column: names[i],
+        })?;
     }
     Ok(Some(out))
 }
@@ -226,6 +234,7 @@ fn cells<const N: usize>(
 /// raw sensor values alongside). An optional group is all-or-nothing: a header with `ref_x_m`
 /// but no `ref_z_m` is an error, and so is a row with some but not all cells of a group filled.
 /// Errors name the row (the 1-based line number in the file, as an editor shows it) and the column.
+/// A UTF-8 byte-order mark at the start of the text (spreadsheet exports write one) is skipped.
 ///
 /// # Errors
 /// A [`CsvError`] naming the row (1-based line number) and column of the first problem:
@@ -249,14 +258,20 @@ fn cells<const N: usize>(
 /// ```
 pub fn read_csv<R: BufRead>(reader: R, name: &str) -> Result<FlightLog, CsvError> {
     let mut lines = reader.lines().enumerate();
-    let header_line = loop {
+    let (header_row, header_line) = loop {
         match lines.next() {
             None => return Err(CsvError::NoHeader),
-            Some((_, line)) => {
+            Some((index, line)) => {
                 let line = line?;
+                // A UTF-8 byte-order mark (spreadsheet exports write one) is not part of the text.
+                let line = if index == 0 {
+                    line.trim_start_matches('\u{feff}').to_owned()
+                } else {
+                    line
+                };
                 let t = line.trim();
                 if !t.is_empty() && !t.starts_with('#') {
-                    break line;
+                    break (index + 1, line);
                 }
             }
         }
@@ -265,16 +280,18 @@ pub fn read_csv<R: BufRead>(reader: R, name: &str) -> Result<FlightLog, CsvError
     for (i, h) in header.iter().enumerate() {
         if header[..i].contains(h) {
             return Err(CsvError::DuplicateColumn {
+                row: header_row,
                 column: (*h).to_owned(),
             });
         }
     }
-    let time = group(&header, [TIME], true)?.unwrap_or_default();
-    let pos = group(&header, POSITION, true)?.unwrap_or_default();
-    let att = group(&header, ATTITUDE, true)?.unwrap_or_default();
-    let reference = group(&header, REFERENCE, false)?;
-    let camera = group(&header, CAMERA, false)?;
-    let motors = group(&header, MOTORS, false)?;
+    let hr = header_row;
+    let time = group(hr, &header, [TIME], true)?.unwrap_or_default();
+    let pos = group(hr, &header, POSITION, true)?.unwrap_or_default();
+    let att = group(hr, &header, ATTITUDE, true)?.unwrap_or_default();
+    let reference = group(hr, &header, REFERENCE, false)?;
+    let camera = group(hr, &header, CAMERA, false)?;
+    let motors = group(hr, &header, MOTORS, false)?;
 
     let mut log = FlightLog::new(name);
     for (index, line) in lines {

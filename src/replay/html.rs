@@ -40,7 +40,14 @@ pub const CONTENT_SECURITY_POLICY: &str = "default-src 'none'; script-src 'unsaf
 /// Rounds to `1e-6` and writes the shortest form (µm / µrad / µs resolution is far below what a
 /// screen shows, and keeps the file small).
 fn num(out: &mut String, v: f64) {
-    let r = (v * 1e6).round() / 1e6;
+    let scaled = v * 1e6;
+    // Beyond about 1e302 the scaling overflows: such a value is far above 1e-6 resolution
+    // anyway, so it is written as it is (JSON has no `inf`).
+    let r = if scaled.is_finite() {
+        scaled.round() / 1e6
+    } else {
+        v
+    };
     // Writing into a String cannot fail.
     let _ = write!(out, "{}", if r == 0.0 { 0.0 } else { r });
 }

@@ -334,7 +334,8 @@
   slider.min = String(t0); slider.max = String(t1);
   slider.step = String(Math.max(1e-4, (t1 - t0) / 10000));
   playBtn.addEventListener('click', function () { playing = !playing; dirty = true; });
-  slider.addEventListener('input', function () { t = parseFloat(slider.value); dirty = true; });
+  // Drawn at once (not on the next animation frame), so scrubbing feels immediate.
+  slider.addEventListener('input', function () { t = parseFloat(slider.value); dirty = true; render(); });
   speedSel.addEventListener('change', function () { speed = parseFloat(speedSel.value); });
   document.getElementById('reset').addEventListener('click', function () { cam = Object.assign({}, cam0, { target: cam0.target.slice() }); dirty = true; });
   let drag = null;

@@ -30,6 +30,40 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
+/// A 3D replay to write (thesis chapter 6): file stem, title and the flights overlaid in it.
+#[derive(Debug, Clone)]
+pub struct ReplayFigure {
+    /// File stem (`fig5_16_circle_yaw0` gives `fig5_16_circle_yaw0.html` and `.gif`).
+    pub file: String,
+    /// Title shown in the player.
+    pub title: String,
+    /// The flights, at most [`crate::replay::MAX_FLIGHTS`]; the first is drawn in the GIF.
+    pub flights: Vec<crate::replay::FlightLog>,
+}
+
+impl ReplayFigure {
+    /// A replay of `runs` (each named by its mode and global filter), overlaid.
+    fn of(file: &str, title: &str, runs: &[Run]) -> Self {
+        let flights = runs
+            .iter()
+            .take(crate::replay::MAX_FLIGHTS)
+            .filter_map(|run| {
+                let label = match run.scenario.config.mode {
+                    Mode::Perfect => "perfect".to_owned(),
+                    m => format!("{}, {}", mode_name(m), run.scenario.global_filter.name()),
+                };
+                // A run without samples (diverged at once) has nothing to replay.
+                run.to_flight_log(&label).ok()
+            })
+            .collect();
+        Self {
+            file: file.into(),
+            title: title.into(),
+            flights,
+        }
+    }
+}
+
 /// What an experiment produced.
 #[derive(Debug, Clone, Default)]
 pub struct ExperimentOutput {
@@ -37,6 +71,8 @@ pub struct ExperimentOutput {
     pub runs: Vec<Run>,
     /// The figures.
     pub figures: Vec<Figure>,
+    /// The 3D replays (HTML player and GIF), for the global experiments.
+    pub replays: Vec<ReplayFigure>,
     /// The summary rows.
     pub rows: Vec<SummaryRow>,
     /// Notes for the reader (divergences, with their report).
@@ -47,6 +83,7 @@ impl ExperimentOutput {
     fn merge(&mut self, other: Self) {
         self.runs.extend(other.runs);
         self.figures.extend(other.figures);
+        self.replays.extend(other.replays);
         self.rows.extend(other.rows);
         self.notes.extend(other.notes);
     }
@@ -631,6 +668,11 @@ pub fn point_to_point(seed: u64) -> Result<ExperimentOutput, SimError> {
             series,
         ));
     }
+    out.replays.push(ReplayFigure::of(
+        "fig5_14_point_to_point",
+        "Point-to-point tracking (thesis figure 5.14): perfect, and realistic with each global filter",
+        &runs,
+    ));
     out.figures.push(Figure {
         file: "fig5_14_point_to_point".into(),
         title: "Figure 5.14: point-to-point tracking with each global filter".into(),
@@ -717,6 +759,13 @@ pub fn circle(seed: u64) -> Result<ExperimentOutput, SimError> {
             let cam = panel.series.remove(3);
             panel.series.insert(1, cam);
         }
+        out.replays.push(ReplayFigure::of(
+            &format!("fig5_16_circle_yaw{yaw_deg:.0}"),
+            &format!(
+                "Circle tracking (thesis figure 5.16), yaw {yaw_deg:.0} deg: perfect, and realistic with each global filter"
+            ),
+            &runs,
+        ));
         out.figures.push(Figure {
             file: format!("fig5_16_circle_yaw{yaw_deg:.0}"),
             title: format!(
@@ -893,6 +942,8 @@ pub enum ThesisError {
     Io(PathBuf, std::io::Error),
     /// A figure could not be drawn.
     Plot(PathBuf, super::PlotError),
+    /// A replay could not be written.
+    Replay(PathBuf, crate::replay::ReplayError),
 }
 
 impl core::fmt::Display for ThesisError {
@@ -901,6 +952,7 @@ impl core::fmt::Display for ThesisError {
             Self::Sim(e) => write!(f, "{e}"),
             Self::Io(p, e) => write!(f, "{}: {e}", p.display()),
             Self::Plot(p, e) => write!(f, "{}: {e}", p.display()),
+            Self::Replay(p, e) => write!(f, "{}: {e}", p.display()),
         }
     }
 }
@@ -968,6 +1020,27 @@ fn write_outputs(dir: &Path, out: &ExperimentOutput) -> Result<(), ThesisError> 
     for fig in &out.figures {
         let path = dir.join(format!("{}.svg", fig.file));
         write_svg(&path, &fig.title, &fig.panels).map_err(|e| ThesisError::Plot(path, e))?;
+    }
+    for replay in &out.replays {
+        if replay.flights.is_empty() {
+            continue;
+        }
+        let flights: Vec<&crate::replay::FlightLog> = replay.flights.iter().collect();
+        let options = crate::replay::ReplayOptions {
+            title: replay.title.clone(),
+            ..Default::default()
+        };
+        let html = dir.join(format!("{}.html", replay.file));
+        crate::replay::write_html(&html, &flights, &options)
+            .map_err(|e| ThesisError::Replay(html, e))?;
+        // The GIF shows the first flight (the perfect run), twice as fast as real time.
+        let gif = dir.join(format!("{}.gif", replay.file));
+        let gif_options = crate::replay::GifOptions {
+            playback_speed: 2.0,
+            ..Default::default()
+        };
+        crate::replay::write_gif(&gif, &flights[..1], &options, &gif_options)
+            .map_err(|e| ThesisError::Replay(gif, e))?;
     }
     Ok(())
 }

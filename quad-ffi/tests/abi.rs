@@ -1,0 +1,809 @@
+//! The C ABI through the exported functions: NULL for each pointer, NaN and infinity in each
+//! field, dt of 0, negative and huge, set points out of range. Each gives the documented
+//! status and output, and a rejected step leaves the controller as it was.
+
+#![allow(unsafe_code, reason = "the tests call the C ABI")]
+
+use core::ffi::CStr;
+use core::ptr::{null, null_mut};
+
+use quad_control::{FlightConfig, PWM_FULL_SCALE};
+use quad_ffi::*;
+
+/// A level drone on the ground with a fresh sonar reading, 5 ms after the previous sample.
+fn level() -> QuadSample {
+    QuadSample {
+        dt_s: 0.005,
+        ax_g: 0.0,
+        ay_g: 0.0,
+        az_g: 1.0,
+        gx_rad_s: 0.0,
+        gy_rad_s: 0.0,
+        gz_rad_s: 0.0,
+        h_cm: 30.0,
+        h_meas: 1,
+    }
+}
+
+fn level_si() -> QuadSampleSi {
+    QuadSampleSi {
+        dt_s: 0.005,
+        az_m_s2: QUAD_G_M_S2,
+        h_m: 0.3,
+        h_meas: 1,
+        ..QuadSampleSi::default()
+    }
+}
+
+fn fly() -> QuadSetpoint {
+    QuadSetpoint {
+        height_cm: 80.0,
+        ..QuadSetpoint::default()
+    }
+}
+
+fn fly_si() -> QuadSetpointSi {
+    QuadSetpointSi {
+        height_m: 0.8,
+        ..QuadSetpointSi::default()
+    }
+}
+
+/// A controller created through the C API.
+struct Handle(*mut QuadController);
+
+impl Handle {
+    fn new() -> Self {
+        let mut config = QuadConfig::default();
+        // SAFETY: valid out-pointer.
+        assert_eq!(unsafe { quad_config_default(&mut config) }, QuadStatus::Ok);
+        let mut p = null_mut();
+        // SAFETY: valid pointers.
+        assert_eq!(
+            unsafe { quad_controller_new(&config, &mut p) },
+            QuadStatus::Ok
+        );
+        assert!(!p.is_null());
+        Self(p)
+    }
+
+    fn step(
+        &self,
+        s: &QuadSample,
+        sp: &QuadSetpoint,
+        fix: Option<&QuadPositionFix>,
+    ) -> (QuadStatus, QuadOutput) {
+        let mut out = QuadOutput::default();
+        let fix = fix.map_or(null(), |f| f as *const QuadPositionFix);
+        // SAFETY: live controller, valid pointers.
+        let status = unsafe { quad_controller_step(self.0, s, sp, fix, &mut out) };
+        (status, out)
+    }
+
+    fn step_si(&self, s: &QuadSampleSi, sp: &QuadSetpointSi) -> (QuadStatus, QuadOutput) {
+        let mut out = QuadOutput::default();
+        // SAFETY: live controller, valid pointers.
+        let status = unsafe { quad_controller_step_si(self.0, s, sp, null(), &mut out) };
+        (status, out)
+    }
+
+    /// A flying controller: take-off ramp under way, motors running.
+    fn flying() -> Self {
+        let h = Self::new();
+        for _ in 0..100 {
+            let (status, _) = h.step(&level(), &fly(), None);
+            assert_eq!(status, QuadStatus::Ok);
+        }
+        h
+    }
+
+    fn snapshot(&self) -> QuadController {
+        // SAFETY: live controller; QuadController is Copy.
+        unsafe { *self.0 }
+    }
+}
+
+impl Drop for Handle {
+    fn drop(&mut self) {
+        // SAFETY: created by quad_controller_new, freed once.
+        unsafe { quad_controller_free(self.0) };
+    }
+}
+
+/// The output the FlightController would hand back for a rejected sample now: the held one
+/// with one more rejection counted.
+fn held_after_rejection(before: &QuadOutput) -> QuadOutput {
+    QuadOutput {
+        rejected_in_row: before.rejected_in_row + 1,
+        ..*before
+    }
+}
+
+#[test]
+fn null_config_pointers() {
+    // SAFETY: NULL is allowed and checked.
+    unsafe {
+        assert_eq!(quad_config_default(null_mut()), QuadStatus::NullPointer);
+        assert_eq!(quad_config_validate(null()), QuadStatus::NullPointer);
+        let mut p = 0x10 as *mut QuadController;
+        assert_eq!(quad_controller_new(null(), &mut p), QuadStatus::NullPointer);
+        assert!(p.is_null(), "out is set to NULL on failure");
+        let config = QuadConfig::default();
+        assert_eq!(
+            quad_controller_new(&config, null_mut()),
+            QuadStatus::NullPointer
+        );
+        quad_controller_free(null_mut());
+        assert_eq!(quad_controller_reset(null_mut()), QuadStatus::NullPointer);
+        assert_eq!(quad_controller_kill(null_mut()), QuadStatus::NullPointer);
+    }
+}
+
+#[test]
+fn null_step_pointers() {
+    let h = Handle::flying();
+    let (_, before) = h.step(&level(), &fly(), None);
+    let mut out = QuadOutput {
+        rejected_in_row: 77,
+        ..QuadOutput::default()
+    };
+    // SAFETY: NULL is allowed and checked; the rest is valid.
+    unsafe {
+        // NULL controller: motors off written.
+        let status = quad_controller_step(null_mut(), &level(), &fly(), null(), &mut out);
+        assert_eq!(status, QuadStatus::NullPointer);
+        assert_eq!(out.pwm, [0; 4]);
+        assert_eq!(out.mode, QuadMode::MotorsOff);
+        let status = quad_controller_step_si(null_mut(), &level_si(), &fly_si(), null(), &mut out);
+        assert_eq!(status, QuadStatus::NullPointer);
+        assert_eq!(out.motor, [0.0; 4]);
+        // NULL out: nothing computed (the controller is untouched).
+        let snap = h.snapshot();
+        assert_eq!(
+            quad_controller_step(h.0, &level(), &fly(), null(), null_mut()),
+            QuadStatus::NullPointer
+        );
+        assert_eq!(
+            quad_controller_step_si(h.0, &level_si(), &fly_si(), null(), null_mut()),
+            QuadStatus::NullPointer
+        );
+        assert_eq!(h.snapshot().flight_controller(), snap.flight_controller());
+        // NULL sample or set point: a rejected sample, held command out.
+        assert_eq!(
+            quad_controller_step(h.0, null(), &fly(), null(), &mut out),
+            QuadStatus::NullPointer
+        );
+        assert_eq!(out, held_after_rejection(&before));
+        assert_eq!(
+            quad_controller_step(h.0, &level(), null(), null(), &mut out),
+            QuadStatus::NullPointer
+        );
+        assert_eq!(out.rejected_in_row, before.rejected_in_row + 2);
+        assert_eq!(out.pwm, before.pwm);
+        assert_eq!(
+            quad_controller_step_si(h.0, null(), &fly_si(), null(), &mut out),
+            QuadStatus::NullPointer
+        );
+        assert_eq!(
+            quad_controller_step_si(h.0, &level_si(), null(), null(), &mut out),
+            QuadStatus::NullPointer
+        );
+        assert_eq!(out.rejected_in_row, before.rejected_in_row + 4);
+        assert_eq!(out.estimate, before.estimate);
+        assert!(
+            out.pwm.iter().all(|&p| p > 0),
+            "motors keep running: {out:?}"
+        );
+    }
+    // The next valid sample is accepted and resets the count.
+    let (status, out) = h.step(&level(), &fly(), None);
+    assert_eq!(status, QuadStatus::Ok);
+    assert_eq!(out.rejected_in_row, 0);
+}
+
+/// Every float field of the AR.Drone 1 sample, by name, with a setter.
+/// Sets one field of a struct.
+type Setter<T> = fn(&mut T, f32);
+
+fn sample_fields() -> Vec<(&'static str, Setter<QuadSample>)> {
+    vec![
+        ("ax_g", |s, v| s.ax_g = v),
+        ("ay_g", |s, v| s.ay_g = v),
+        ("az_g", |s, v| s.az_g = v),
+        ("gx_rad_s", |s, v| s.gx_rad_s = v),
+        ("gy_rad_s", |s, v| s.gy_rad_s = v),
+        ("gz_rad_s", |s, v| s.gz_rad_s = v),
+        ("h_cm", |s, v| s.h_cm = v),
+    ]
+}
+
+const NON_FINITE: [f32; 3] = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+
+#[test]
+fn non_finite_sample_field_is_rejected_and_changes_nothing() {
+    for (name, set) in sample_fields() {
+        for bad in NON_FINITE {
+            let h = Handle::flying();
+            let (_, before) = h.step(&level(), &fly(), None);
+            let snap = h.snapshot();
+            let mut s = level();
+            set(&mut s, bad);
+            let (status, out) = h.step(&s, &fly(), None);
+            assert_eq!(status, QuadStatus::InvalidSample, "{name} = {bad}");
+            assert_eq!(out, held_after_rejection(&before), "{name} = {bad}");
+            // Only the rejected-sample counter moved: the same next sample gives the same
+            // command from both.
+            let twin = Handle::new();
+            // SAFETY: both live; overwrite the twin with the pre-rejection state.
+            unsafe { *twin.0 = snap };
+            let (_, a) = h.step(&level(), &fly(), None);
+            let (_, b) = twin.step(&level(), &fly(), None);
+            assert_eq!(a, b, "{name} = {bad}: state changed by a rejected sample");
+        }
+    }
+    // Also without a new height, h_cm must be finite.
+    let h = Handle::flying();
+    let s = QuadSample {
+        h_meas: 0,
+        h_cm: f32::NAN,
+        ..level()
+    };
+    assert_eq!(h.step(&s, &fly(), None).0, QuadStatus::InvalidSample);
+}
+
+#[test]
+fn non_finite_si_sample_field_is_rejected() {
+    let setters: [Setter<QuadSampleSi>; 7] = [
+        |s, v| s.ax_m_s2 = v,
+        |s, v| s.ay_m_s2 = v,
+        |s, v| s.az_m_s2 = v,
+        |s, v| s.gx_rad_s = v,
+        |s, v| s.gy_rad_s = v,
+        |s, v| s.gz_rad_s = v,
+        |s, v| s.h_m = v,
+    ];
+    for (i, set) in setters.iter().enumerate() {
+        for bad in NON_FINITE {
+            let h = Handle::flying();
+            let (_, before) = h.step(&level(), &fly(), None);
+            let mut s = level_si();
+            set(&mut s, bad);
+            let (status, out) = h.step_si(&s, &fly_si());
+            assert_eq!(status, QuadStatus::InvalidSample, "field {i} = {bad}");
+            assert_eq!(out, held_after_rejection(&before));
+        }
+    }
+}
+
+#[test]
+fn dt_zero_negative_huge_and_non_finite_are_rejected() {
+    let config = QuadConfig::default();
+    let bad_dts = [
+        0.0,
+        -0.0,
+        -0.005,
+        -1e300,
+        f64::from(config.dt_max_s) * 1.01,
+        0.5,
+        3600.0,
+        1e300, // infinite as a float
+        f64::from(config.dt_min_s) * 0.5,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for dt in bad_dts {
+        let h = Handle::flying();
+        let (_, before) = h.step(&level(), &fly(), None);
+        let (status, out) = h.step(
+            &QuadSample {
+                dt_s: dt,
+                ..level()
+            },
+            &fly(),
+            None,
+        );
+        assert_eq!(status, QuadStatus::InvalidDt, "dt = {dt}");
+        assert_eq!(out, held_after_rejection(&before), "dt = {dt}");
+        let (status, _) = h.step_si(
+            &QuadSampleSi {
+                dt_s: dt,
+                ..level_si()
+            },
+            &fly_si(),
+        );
+        assert_eq!(status, QuadStatus::InvalidDt, "SI dt = {dt}");
+    }
+    // The limits themselves are accepted.
+    let h = Handle::flying();
+    for dt in [config.dt_min_s, config.dt_max_s] {
+        assert_eq!(
+            h.step(
+                &QuadSample {
+                    dt_s: f64::from(dt),
+                    ..level()
+                },
+                &fly(),
+                None
+            )
+            .0,
+            QuadStatus::Ok
+        );
+    }
+}
+
+#[test]
+fn non_finite_setpoint_field_is_rejected() {
+    let setters: [(&str, Setter<QuadSetpoint>); 6] = [
+        ("pitch_rad", |s, v| s.pitch_rad = v),
+        ("roll_rad", |s, v| s.roll_rad = v),
+        ("yaw_rad", |s, v| s.yaw_rad = v),
+        ("height_cm", |s, v| s.height_cm = v),
+        ("x_target_m", |s, v| s.x_target_m = v),
+        ("y_target_m", |s, v| s.y_target_m = v),
+    ];
+    for (name, set) in setters {
+        for bad in NON_FINITE {
+            for hold in [0, 1] {
+                let h = Handle::flying();
+                let (_, before) = h.step(&level(), &fly(), None);
+                let mut sp = QuadSetpoint {
+                    position_hold: hold,
+                    ..fly()
+                };
+                set(&mut sp, bad);
+                let (status, out) = h.step(&level(), &sp, None);
+                assert_eq!(
+                    status,
+                    QuadStatus::InvalidSetpoint,
+                    "{name} = {bad}, hold {hold}"
+                );
+                assert_eq!(out, held_after_rejection(&before), "{name} = {bad}");
+            }
+        }
+    }
+}
+
+#[test]
+fn non_finite_fix_is_dropped_and_the_sample_used() {
+    for (i, bad) in NON_FINITE.iter().enumerate() {
+        for field in 0..2 {
+            let h = Handle::flying();
+            let twin = Handle::flying();
+            let mut fix = QuadPositionFix { x_m: 0.1, y_m: 0.2 };
+            if field == 0 {
+                fix.x_m = *bad
+            } else {
+                fix.y_m = *bad
+            }
+            let (status, out) = h.step(&level(), &fly(), Some(&fix));
+            assert_eq!(status, QuadStatus::FixRejected, "case {i} field {field}");
+            assert_eq!(out.rejected_in_row, 0);
+            // Same as the sample without a fix.
+            let (_, without) = twin.step(&level(), &fly(), None);
+            assert_eq!(out, without);
+            assert!(out.estimate.fix_age_s.is_infinite(), "no fix was taken");
+        }
+    }
+    let h = Handle::flying();
+    let (status, out) = h.step(
+        &level(),
+        &fly(),
+        Some(&QuadPositionFix { x_m: 0.1, y_m: 0.2 }),
+    );
+    assert_eq!(status, QuadStatus::Ok);
+    assert_eq!(out.estimate.fix_age_s, 0.0);
+}
+
+#[test]
+fn out_of_range_setpoints_are_clamped_and_reported() {
+    let config = QuadConfig::default();
+    let tilt = config.max_tilt_rad;
+    let cases: [(&str, QuadSetpoint, QuadSetpoint); 6] = [
+        (
+            "roll",
+            QuadSetpoint {
+                roll_rad: 0.5,
+                ..fly()
+            },
+            QuadSetpoint {
+                roll_rad: tilt,
+                ..fly()
+            },
+        ),
+        (
+            "pitch",
+            QuadSetpoint {
+                pitch_rad: -0.5,
+                ..fly()
+            },
+            QuadSetpoint {
+                pitch_rad: -tilt,
+                ..fly()
+            },
+        ),
+        (
+            "height high",
+            QuadSetpoint {
+                height_cm: 1000.0,
+                ..fly()
+            },
+            QuadSetpoint {
+                height_cm: config.height_max_m * 100.0,
+                ..fly()
+            },
+        ),
+        (
+            "height low",
+            QuadSetpoint {
+                height_cm: 10.0,
+                ..fly()
+            },
+            QuadSetpoint {
+                height_cm: config.height_min_m * 100.0,
+                ..fly()
+            },
+        ),
+        (
+            "height negative",
+            QuadSetpoint {
+                height_cm: -5.0,
+                ..fly()
+            },
+            QuadSetpoint {
+                height_cm: 0.0,
+                ..fly()
+            },
+        ),
+        (
+            "huge roll",
+            QuadSetpoint {
+                roll_rad: f32::MAX,
+                ..fly()
+            },
+            QuadSetpoint {
+                roll_rad: tilt,
+                ..fly()
+            },
+        ),
+    ];
+    for (name, out_of_range, at_limit) in cases {
+        let a = Handle::flying();
+        let b = Handle::flying();
+        let mut outs = Vec::new();
+        for _ in 0..20 {
+            let (status, x) = a.step(&level(), &out_of_range, None);
+            assert_eq!(status, QuadStatus::SetpointClamped, "{name}");
+            let (status, y) = b.step(&level(), &at_limit, None);
+            assert_eq!(status, QuadStatus::Ok, "{name} at the limit");
+            outs.push((x, y));
+        }
+        for (x, y) in outs {
+            assert_eq!(x, y, "{name}: clamping is not flying the limit");
+        }
+    }
+    // Not clamped: a large absolute yaw (the error is wrapped), roll ignored under a hold.
+    let h = Handle::flying();
+    assert_eq!(
+        h.step(
+            &level(),
+            &QuadSetpoint {
+                yaw_rad: 100.0,
+                ..fly()
+            },
+            None
+        )
+        .0,
+        QuadStatus::Ok
+    );
+    let hold = QuadSetpoint {
+        roll_rad: 0.5,
+        position_hold: 1,
+        ..fly()
+    };
+    assert_eq!(h.step(&level(), &hold, None).0, QuadStatus::Ok);
+}
+
+#[test]
+fn motors_off_and_kill() {
+    let h = Handle::new();
+    // Height 0 on the ground: motors stay off.
+    for _ in 0..10 {
+        let (status, out) = h.step(&level(), &QuadSetpoint::default(), None);
+        assert_eq!(status, QuadStatus::Ok);
+        assert_eq!(
+            (out.pwm, out.motor, out.mode),
+            ([0; 4], [0.0; 4], QuadMode::MotorsOff)
+        );
+    }
+    // A height set point starts the take-off at the spin-up command (about 0xff).
+    let (_, out) = h.step(&level(), &fly(), None);
+    assert_eq!(out.mode, QuadMode::TakeOff);
+    assert!(
+        out.pwm.iter().all(|&p| (250..=262).contains(&p)),
+        "{:?}",
+        out.pwm
+    );
+    // Kill: motors off at once.
+    // SAFETY: live controller.
+    assert_eq!(unsafe { quad_controller_kill(h.0) }, QuadStatus::Ok);
+    let (_, out) = h.step(&level(), &QuadSetpoint::default(), None);
+    assert_eq!((out.pwm, out.mode), ([0; 4], QuadMode::MotorsOff));
+}
+
+#[test]
+fn reset_returns_to_new() {
+    let h = Handle::flying();
+    let fresh = Handle::new();
+    // SAFETY: live controller.
+    assert_eq!(unsafe { quad_controller_reset(h.0) }, QuadStatus::Ok);
+    let s = QuadSample {
+        gx_rad_s: 0.1,
+        ..level()
+    };
+    for _ in 0..50 {
+        assert_eq!(h.step(&s, &fly(), None), fresh.step(&s, &fly(), None));
+    }
+}
+
+#[test]
+fn failsafe_after_rejections_while_flying() {
+    let config = QuadConfig::default();
+    let h = Handle::flying();
+    let (_, before) = h.step(&level(), &fly(), None);
+    let bad = QuadSample {
+        dt_s: 0.0,
+        ..level()
+    };
+    let mut out = before;
+    for i in 1..config.failsafe_after_rejected {
+        out = h.step(&bad, &fly(), None).1;
+        assert_eq!(out.pwm, before.pwm, "held command at rejection {i}");
+    }
+    let (status, out2) = h.step(&bad, &fly(), None);
+    assert_eq!(status, QuadStatus::InvalidDt);
+    assert_eq!(out2.mode, QuadMode::Failsafe);
+    assert_eq!(out2.rejected_in_row, config.failsafe_after_rejected);
+    assert_ne!(out2.pwm, out.pwm);
+}
+
+#[test]
+fn config_validation() {
+    let good = QuadConfig::default();
+    // SAFETY: valid pointer.
+    assert_eq!(unsafe { quad_config_validate(&good) }, QuadStatus::Ok);
+    let bad: Vec<(&str, QuadConfig)> = vec![
+        (
+            "attitude_estimator",
+            QuadConfig {
+                attitude_estimator: 9,
+                ..good
+            },
+        ),
+        (
+            "attitude_estimator negative",
+            QuadConfig {
+                attitude_estimator: -1,
+                ..good
+            },
+        ),
+        (
+            "position_filter",
+            QuadConfig {
+                position_filter: 3,
+                ..good
+            },
+        ),
+        (
+            "attitude_time_constant_s",
+            QuadConfig {
+                attitude_time_constant_s: -1.0,
+                ..good
+            },
+        ),
+        (
+            "dt_min_s",
+            QuadConfig {
+                dt_min_s: 0.0,
+                ..good
+            },
+        ),
+        (
+            "dt_max_s",
+            QuadConfig {
+                dt_max_s: f32::NAN,
+                ..good
+            },
+        ),
+        (
+            "max_tilt_rad",
+            QuadConfig {
+                max_tilt_rad: f32::INFINITY,
+                ..good
+            },
+        ),
+        (
+            "height range",
+            QuadConfig {
+                height_min_m: 2.0,
+                height_max_m: 1.0,
+                ..good
+            },
+        ),
+        (
+            "kp",
+            QuadConfig {
+                roll_gains: QuadPidGains {
+                    kp: -1.0,
+                    ..good.roll_gains
+                },
+                ..good
+            },
+        ),
+        (
+            "ki",
+            QuadConfig {
+                height_gains: QuadPidGains {
+                    ki: f32::NAN,
+                    ..good.height_gains
+                },
+                ..good
+            },
+        ),
+        (
+            "failsafe_after_rejected",
+            QuadConfig {
+                failsafe_after_rejected: 0,
+                ..good
+            },
+        ),
+        (
+            "failsafe_thrust_fraction",
+            QuadConfig {
+                failsafe_thrust_fraction: 1.5,
+                ..good
+            },
+        ),
+    ];
+    for (name, c) in bad {
+        // SAFETY: valid pointers.
+        unsafe {
+            assert_eq!(
+                quad_config_validate(&c),
+                QuadStatus::InvalidConfig,
+                "{name}"
+            );
+            let mut p = 0x10 as *mut QuadController;
+            assert_eq!(
+                quad_controller_new(&c, &mut p),
+                QuadStatus::InvalidConfig,
+                "{name}"
+            );
+            assert!(p.is_null());
+        }
+    }
+}
+
+#[test]
+fn default_config_is_the_flight_controllers() {
+    assert_eq!(
+        QuadConfig::thesis().to_flight_config(),
+        Ok(FlightConfig::ardrone())
+    );
+    let mut c = QuadConfig::default();
+    // SAFETY: valid pointer.
+    assert_eq!(unsafe { quad_config_default(&mut c) }, QuadStatus::Ok);
+    assert_eq!(c, QuadConfig::thesis());
+    assert_eq!(QUAD_PWM_MAX, PWM_FULL_SCALE);
+}
+
+#[test]
+fn every_estimator_choice_flies() {
+    let attitude = [
+        QUAD_ATTITUDE_HIGH_PASS,
+        QUAD_ATTITUDE_COMPLEMENTARY,
+        QUAD_ATTITUDE_KALMAN,
+        QUAD_ATTITUDE_DRIVER_KALMAN,
+    ];
+    let position = [
+        QUAD_POSITION_LOW_PASS,
+        QUAD_POSITION_COMPLEMENTARY,
+        QUAD_POSITION_KALMAN,
+    ];
+    for a in attitude {
+        for p in position {
+            let c = QuadConfig {
+                attitude_estimator: a,
+                position_filter: p,
+                ..QuadConfig::default()
+            };
+            let mut h = null_mut();
+            // SAFETY: valid pointers.
+            assert_eq!(
+                unsafe { quad_controller_new(&c, &mut h) },
+                QuadStatus::Ok,
+                "{a} {p}"
+            );
+            let h = Handle(h);
+            let fix = QuadPositionFix { x_m: 0.1, y_m: 0.0 };
+            let sp = QuadSetpoint {
+                position_hold: 1,
+                ..fly()
+            };
+            for i in 0..300 {
+                let (status, out) = h.step(
+                    &QuadSample {
+                        gx_rad_s: 0.01,
+                        ..level()
+                    },
+                    &sp,
+                    (i % 7 == 0).then_some(&fix),
+                );
+                assert_eq!(status, QuadStatus::Ok);
+                assert!(out.pwm.iter().all(|&p| p > 0));
+            }
+            assert!(
+                h.step(&level(), &sp, None).1.estimate.x_m > 0.0,
+                "position filter {p} took the fixes"
+            );
+        }
+    }
+}
+
+#[test]
+fn si_step_equals_ardrone1_step() {
+    // Same physical sample in both unit systems: a G that is exact in binary so the division
+    // by 9.81 in the SI path lands on the same float.
+    let a = Handle::flying();
+    let b = Handle::flying();
+    for i in 0..100 {
+        let s1 = QuadSample {
+            gx_rad_s: 0.02 * (i as f32).sin(),
+            az_g: 1.0,
+            h_cm: 50.0,
+            ..level()
+        };
+        let s2 = QuadSampleSi {
+            gx_rad_s: s1.gx_rad_s,
+            az_m_s2: QUAD_G_M_S2,
+            h_m: 0.5,
+            ..level_si()
+        };
+        let (st1, o1) = a.step(&s1, &fly(), None);
+        let (st2, o2) = b.step_si(&s2, &fly_si());
+        assert_eq!((st1, o1), (st2, o2), "sample {i}");
+    }
+}
+
+#[test]
+fn status_strings_and_version() {
+    for raw in -3..40 {
+        let p = quad_status_str(raw);
+        assert!(!p.is_null());
+        // SAFETY: static NUL-terminated strings.
+        let s = unsafe { CStr::from_ptr(p) }.to_str().unwrap();
+        match QuadStatus::from_raw(raw) {
+            Some(status) => assert_eq!(s, status.description()),
+            None => assert_eq!(s, "unknown status"),
+        }
+    }
+    assert_eq!(QuadStatus::from_raw(0), Some(QuadStatus::Ok));
+    assert!(QuadStatus::FixRejected.is_applied());
+    assert!(!QuadStatus::NullPointer.is_applied());
+    // SAFETY: static NUL-terminated string.
+    let v = unsafe { CStr::from_ptr(quad_version()) };
+    assert_eq!(v.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
+}
+
+#[test]
+fn struct_layouts_are_stable() {
+    use core::mem::{align_of, offset_of, size_of};
+    assert_eq!((size_of::<QuadSample>(), align_of::<QuadSample>()), (40, 8));
+    assert_eq!(offset_of!(QuadSample, h_meas), 36);
+    assert_eq!(size_of::<QuadSetpoint>(), 28);
+    assert_eq!(size_of::<QuadPositionFix>(), 8);
+    assert_eq!(size_of::<QuadMode>(), 4);
+    assert_eq!(size_of::<QuadStatus>(), 4);
+    assert_eq!(offset_of!(QuadOutput, pwm), 16);
+    assert_eq!(offset_of!(QuadOutput, mode), 40);
+}

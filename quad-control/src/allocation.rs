@@ -7,9 +7,12 @@
 )]
 use num_traits::Float;
 
-use quad_dynamics::{Allocation, Wrench};
+use quad_dynamics::Allocation;
 
-use crate::mixer::{ChannelCommand, ChannelLimits, MixError, MixOutput, MotorLimits, prioritize};
+use crate::mixer::{
+    ChannelCommand, ChannelLimits, MixError, MixOutput, MotorLimits, PITCH_SIGN, ROLL_SIGN,
+    YAW_SIGN, prioritize,
+};
 
 /// Largest wrench component looked at (N, N m); larger demands are scaled down first (they are
 /// far beyond any rotor, and the products with the inverse allocation stay finite).
@@ -43,13 +46,46 @@ pub struct PhysicalAllocator {
     allocation: Allocation<f32>,
     limits: MotorLimits,
     squared: MotorLimits,
+    /// The entries of `M^-1` (X geometry: `+-1/(4b)`, `+-1/(4k)`, `+-1/(4d)`), read once from
+    /// [`Allocation::inverse_matrix`] so that no step recomputes the inverse.
+    inverse: InverseEntries,
+}
+
+/// Magnitudes of the columns of `M^-1`; the signs per motor are those of the RPM mixer
+/// (checked in [`PhysicalAllocator::new`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct InverseEntries {
+    thrust: f32,
+    tilt: f32,
+    yaw: f32,
+}
+
+impl InverseEntries {
+    /// Reads the inverse allocation matrix; `None` unless it has the X structure of eq. 2.18
+    /// with the motor signs of [`crate::mix_rpm`] and finite entries.
+    fn of(allocation: &Allocation<f32>) -> Option<Self> {
+        let inv = allocation.inverse_matrix();
+        let e = Self {
+            thrust: inv[(0, 0)],
+            tilt: inv[(0, 1)].abs(),
+            yaw: inv[(0, 3)].abs(),
+        };
+        let ok = (0..4).all(|i| {
+            inv[(i, 0)] == e.thrust
+                && inv[(i, 1)] == ROLL_SIGN[i] * e.tilt
+                && inv[(i, 2)] == PITCH_SIGN[i] * e.tilt
+                && inv[(i, 3)] == YAW_SIGN[i] * e.yaw
+        }) && [e.thrust, e.tilt, e.yaw].iter().all(|v| v.is_finite());
+        ok.then_some(e)
+    }
 }
 
 impl PhysicalAllocator {
     /// An allocator for a geometry and rotor speed limits (rad/s).
     ///
     /// # Errors
-    /// [`MixError::InvalidLimits`] if the limits (or their squares) are out of range.
+    /// [`MixError::InvalidLimits`] if the limits (or their squares) are out of range;
+    /// [`MixError::InvalidGeometry`] if the inverse allocation has non-finite entries.
     pub fn new(allocation: Allocation<f32>, limits: MotorLimits) -> Result<Self, MixError> {
         limits.validate()?;
         let squared = MotorLimits {
@@ -57,10 +93,12 @@ impl PhysicalAllocator {
             max: limits.max * limits.max,
         };
         squared.validate()?;
+        let inverse = InverseEntries::of(&allocation).ok_or(MixError::InvalidGeometry)?;
         Ok(Self {
             allocation,
             limits,
             squared,
+            inverse,
         })
     }
 
@@ -87,6 +125,12 @@ impl PhysicalAllocator {
         if !finite {
             return Err(MixError::NonFiniteDemand);
         }
+        Ok(self.allocate_finite(demand))
+    }
+
+    /// [`PhysicalAllocator::allocate`] for a demand the caller knows to be finite.
+    #[inline]
+    pub(crate) fn allocate_finite(&self, demand: &ChannelCommand) -> MixOutput {
         let m = demand.roll.abs().max(demand.pitch.abs());
         let s = if m > WRENCH_BOUND {
             WRENCH_BOUND / m
@@ -98,10 +142,14 @@ impl PhysicalAllocator {
         let thrust = demand.thrust.clamp(-WRENCH_BOUND, WRENCH_BOUND);
 
         let a = &self.allocation;
-        let rp = a.speed_squared_from_wrench(&Wrench::new(0.0, roll, pitch, 0.0));
-        let yw = a.speed_squared_from_wrench(&Wrench::new(0.0, 0.0, 0.0, yaw));
-        // X geometry: the thrust column of M^-1 is 1/(4b) on every motor.
-        let t = thrust / (4.0 * a.thrust_coefficient());
+        // W = M^-1 [F, tau_r, tau_p, tau_y], column by column (the same products as
+        // `Allocation::speed_squared_from_wrench`, without rebuilding M^-1 per call).
+        let inv = &self.inverse;
+        let rp: [f32; 4] = core::array::from_fn(|i| {
+            ROLL_SIGN[i] * inv.tilt * roll + PITCH_SIGN[i] * inv.tilt * pitch
+        });
+        let yw: [f32; 4] = core::array::from_fn(|i| YAW_SIGN[i] * inv.yaw * yaw);
+        let t = inv.thrust * thrust;
         let squared = prioritize(t, &rp, &yw, self.squared);
         let motors = squared.map(|w| w.sqrt().clamp(self.limits.min, self.limits.max));
         let w = a.wrench_from_speed_squared(&squared);
@@ -111,10 +159,10 @@ impl PhysicalAllocator {
             pitch: w.torque_n_m.y,
             yaw: w.torque_n_m.z,
         };
-        Ok(MixOutput {
+        MixOutput {
             motors,
             achieved,
             limits: ChannelLimits::of(demand, &achieved),
-        })
+        }
     }
 }

@@ -11,7 +11,7 @@ use num_traits::Float;
 
 use quad_dynamics::MotorMap;
 use quad_estimators::{
-    AccelTilt, AngleBiasKalman, AngleBiasKalmanConfig, AngleEstimator, AngleFilter, ArDroneKalman,
+    AccelTilt, AngleBiasKalman, AngleBiasKalmanConfig, AngleEstimator, ArDroneKalman,
     ArDroneKalmanConfig, ComplementaryFilter, EstimatorError, HighPassGyroIntegrator,
     LowPassPositionFilter, PositionComplementaryConfig, PositionComplementaryFilter,
     PositionKalman, PositionKalmanConfig, PositionVelocity, RegressionDerivative,
@@ -23,7 +23,7 @@ use crate::local::{
     LocalConfig, LocalController, LocalError, LocalEstimate, LocalSetpoint, MIN_FLYING_COMMAND,
 };
 use crate::mixer::{ChannelCommand, ChannelLimits};
-use crate::util::{all_finite, wrap_pi};
+use crate::util::{all_finite, clamp_f, min_f, wrap_pi};
 
 /// Largest accepted gyro rate magnitude, rad/s (the AR.Drone's gyro reads +-2000 deg/s = 35 rad/s).
 const MAX_GYRO_RAD_S: f32 = 100.0;
@@ -186,7 +186,7 @@ impl FlightConfig {
             .map_err(|_| FlightError::InvalidConfig { field: "motor_map" })?;
         let pos = |x: f32| x.is_finite() && x > 0.0;
         let bad = |field| Err(FlightError::InvalidConfig { field });
-        let checks: [(bool, &'static str); 14] = [
+        let checks: [(bool, &'static str); 15] = [
             (pos(self.nominal_dt_s), "nominal_dt_s"),
             (pos(self.height_period_s), "height_period_s"),
             (pos(self.dt_min_s), "dt_min_s"),
@@ -221,11 +221,10 @@ impl FlightConfig {
                 "failsafe_thrust_fraction",
             ),
             (
-                self.failsafe_descent_s.is_finite()
-                    && self.failsafe_descent_s >= 0.0
-                    && pos(self.fix_timeout_s),
+                self.failsafe_descent_s.is_finite() && self.failsafe_descent_s >= 0.0,
                 "failsafe_descent_s",
             ),
+            (pos(self.fix_timeout_s), "fix_timeout_s"),
         ];
         for (ok, field) in checks {
             if !ok {
@@ -505,6 +504,83 @@ impl Settings {
     }
 }
 
+/// The roll and pitch filters, one variant per [`AttitudeEstimator`], the pair stored together
+/// so that a step dispatches once on the filter kind (not once per call and angle) and calls
+/// the concrete filter's methods directly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Attitude {
+    HighPass([HighPassGyroIntegrator; 2]),
+    Complementary([ComplementaryFilter; 2]),
+    Kalman([AngleBiasKalman; 2]),
+    ArDrone([ArDroneKalman; 2]),
+}
+
+impl Attitude {
+    /// Roll and pitch, rad.
+    #[inline]
+    fn angles_rad(&self) -> [f32; 2] {
+        fn of<F: AngleEstimator>(f: &[F; 2]) -> [f32; 2] {
+            [f[0].angle_rad(), f[1].angle_rad()]
+        }
+        match self {
+            Attitude::HighPass(f) => of(f),
+            Attitude::Complementary(f) => of(f),
+            Attitude::Kalman(f) => of(f),
+            Attitude::ArDrone(f) => of(f),
+        }
+    }
+
+    /// One sample, in place: Euler rates (roll, pitch) in rad/s, the accelerometer's
+    /// `[ax, ay, az]` in G, dt in s. The high-pass integrator uses no accelerometer (the two
+    /// atan2 are skipped); the others predict on the gyro alone in free fall (zero specific
+    /// force: no gravity direction). On an error the roll filter may have been updated: the
+    /// caller restores its copy (every filter leaves itself unchanged on its own error).
+    #[inline]
+    fn update(&mut self, rates: [f32; 2], accel: [f32; 3], dt: f32) -> Result<(), EstimatorError> {
+        #[inline(always)]
+        fn pair<F: AngleEstimator>(
+            f: &mut [F; 2],
+            rates: [f32; 2],
+            tilt: Option<AccelTilt>,
+            dt: f32,
+        ) -> Result<(), EstimatorError> {
+            match tilt {
+                Some(t) => {
+                    f[0].update_angle(rates[0], t.roll_rad, dt)?;
+                    f[1].update_angle(rates[1], t.pitch_rad, dt)?;
+                }
+                None => {
+                    f[0].predict_angle(rates[0], dt)?;
+                    f[1].predict_angle(rates[1], dt)?;
+                }
+            }
+            Ok(())
+        }
+        let tilt = || AccelTilt::from_accel(accel[0], accel[1], accel[2]).ok();
+        match self {
+            Attitude::HighPass(f) => pair(f, rates, None, dt),
+            Attitude::Complementary(f) => pair(f, rates, tilt(), dt),
+            Attitude::Kalman(f) => pair(f, rates, tilt(), dt),
+            Attitude::ArDrone(f) => pair(f, rates, tilt(), dt),
+        }
+    }
+
+    /// Both angles back to zero (the Kalman filters keep bias and covariance).
+    fn reset_angles(&mut self) {
+        fn zero<F: AngleEstimator>(f: &mut [F; 2]) {
+            for f in f {
+                let _ = f.reset_angle(0.0);
+            }
+        }
+        match self {
+            Attitude::HighPass(f) => zero(f),
+            Attitude::Complementary(f) => zero(f),
+            Attitude::Kalman(f) => zero(f),
+            Attitude::ArDrone(f) => zero(f),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum PositionFilter {
     LowPass([LowPassPositionFilter; 2]),
@@ -622,8 +698,10 @@ pub struct FlightController {
     config: Settings,
     local: LocalController,
     global: GlobalController,
-    roll: AngleFilter,
-    pitch: AngleFilter,
+    /// Roll and pitch filters.
+    attitude: Attitude,
+    /// Their angles (roll, pitch) in rad, kept with every change of `attitude`.
+    attitude_rad: [f32; 2],
     yaw_rad: f32,
     vertical_speed: RegressionDerivative<3>,
     height_m: f32,
@@ -653,26 +731,26 @@ impl FlightController {
         config.validate()?;
         let est = FlightError::Estimator;
         let dt = config.nominal_dt_s;
-        let angle = match config.attitude_estimator {
-            AttitudeEstimator::HighPass { time_constant_s } => AngleFilter::HighPass(
-                HighPassGyroIntegrator::with_sample_period(time_constant_s, dt).map_err(est)?,
+        let attitude = match config.attitude_estimator {
+            AttitudeEstimator::HighPass { time_constant_s } => Attitude::HighPass(
+                [HighPassGyroIntegrator::with_sample_period(time_constant_s, dt).map_err(est)?; 2],
             ),
-            AttitudeEstimator::Complementary { time_constant_s } => AngleFilter::Complementary(
-                ComplementaryFilter::with_sample_period(time_constant_s, dt).map_err(est)?,
+            AttitudeEstimator::Complementary { time_constant_s } => Attitude::Complementary(
+                [ComplementaryFilter::with_sample_period(time_constant_s, dt).map_err(est)?; 2],
             ),
             AttitudeEstimator::Kalman(c) => {
-                AngleFilter::Kalman(AngleBiasKalman::with_sample_period(c, dt).map_err(est)?)
+                Attitude::Kalman([AngleBiasKalman::with_sample_period(c, dt).map_err(est)?; 2])
             }
             AttitudeEstimator::DriverKalman(c) => {
-                AngleFilter::ArDrone(ArDroneKalman::with_sample_period(c, dt).map_err(est)?)
+                Attitude::ArDrone([ArDroneKalman::with_sample_period(c, dt).map_err(est)?; 2])
             }
         };
         Ok(Self {
             config: Settings::of(&config).with_motor_map()?,
             local: LocalController::new(config.local).map_err(FlightError::Local)?,
             global: GlobalController::new(config.global).map_err(FlightError::Global)?,
-            roll: angle,
-            pitch: angle,
+            attitude_rad: attitude.angles_rad(),
+            attitude,
             yaw_rad: 0.0,
             vertical_speed: RegressionDerivative::new(config.height_period_s).map_err(est)?,
             height_m: 0.0,
@@ -696,9 +774,8 @@ impl FlightController {
     /// calibration, not flight state); rebuild with `new` to clear those too.
     pub fn reset(&mut self) {
         self.enter_motors_off();
-        for f in [&mut self.roll, &mut self.pitch] {
-            let _ = f.reset_angle(0.0);
-        }
+        self.attitude.reset_angles();
+        self.attitude_rad = self.attitude.angles_rad();
         self.yaw_rad = 0.0;
         self.vertical_speed.reset();
         self.height_m = 0.0;
@@ -726,9 +803,10 @@ impl FlightController {
     /// The current estimate.
     #[must_use]
     pub fn estimate(&self) -> Estimate {
+        let [roll_rad, pitch_rad] = self.attitude_rad;
         Estimate {
-            roll_rad: self.roll.angle_rad(),
-            pitch_rad: self.pitch.angle_rad(),
+            roll_rad,
+            pitch_rad,
             yaw_rad: self.yaw_rad,
             body_rate_rad_s: self.body_rate,
             height_m: self.height_m,
@@ -741,6 +819,12 @@ impl FlightController {
     /// The output for the current state (the last command and the current estimates).
     #[must_use]
     pub fn output(&self) -> FlightOutput {
+        self.output_with(false)
+    }
+
+    /// [`FlightController::output`] with `fix_rejected` set, built in the caller's slot.
+    #[inline]
+    fn output_with(&self, fix_rejected: bool) -> FlightOutput {
         let mut motor_fraction = [0.0f32; 4];
         let mut motor_pwm = [0u16; 4];
         for i in 0..4 {
@@ -748,10 +832,16 @@ impl FlightController {
             let c = &self.config;
             // Motors off: 0; running: the motor map, clamped to its identified range (the
             // mixer's limits keep the speed inside it anyway).
+            // (Plain compares: the map's range is validated, and a NaN cannot occur.)
             let counts = if w > 0.0 {
-                (c.motor_map.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s)
-                    .clamp(c.motor_map.command_min, c.motor_map.command_max)
-                    .min(f32::from(PWM_FULL_SCALE))
+                min_f(
+                    clamp_f(
+                        c.motor_map.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s,
+                        c.motor_map.command_min,
+                        c.motor_map.command_max,
+                    ),
+                    f32::from(PWM_FULL_SCALE),
+                )
             } else {
                 0.0
             };
@@ -767,7 +857,7 @@ impl FlightController {
             mode: self.mode,
             estimate: self.estimate(),
             limits: self.limits,
-            fix_rejected: false,
+            fix_rejected,
             rejected_in_a_row: self.rejected,
         }
     }
@@ -805,9 +895,7 @@ impl FlightController {
         match self.try_step(sample, setpoints, fix) {
             Ok(fix_rejected) => {
                 self.rejected = 0;
-                let mut out = self.output();
-                out.fix_rejected = fix_rejected;
-                Ok(out)
+                Ok(self.output_with(fix_rejected))
             }
             Err(error) => {
                 self.reject();
@@ -858,14 +946,21 @@ impl FlightController {
         }
         let [p, q, r] = s.gyro_rad_s;
         let [ax, ay, az] = s.accel_g;
-        if !all_finite(&[p, q, r, ax, ay, az, s.height_m]) {
-            return Err(FlightError::NonFiniteSample);
-        }
-        let plausible = [p, q, r].iter().all(|w| w.abs() <= MAX_GYRO_RAD_S)
-            && [ax, ay, az].iter().all(|a| a.abs() <= MAX_ACCEL_G)
-            && s.height_m.abs() <= MAX_HEIGHT_M;
-        if !plausible {
-            return Err(FlightError::SampleOutOfRange);
+        // `|x| <= limit` is false for NaN and infinities too, so one pass of compares accepts
+        // every good sample; only a bad one is looked at again to name the error.
+        let in_range = (p.abs() <= MAX_GYRO_RAD_S)
+            & (q.abs() <= MAX_GYRO_RAD_S)
+            & (r.abs() <= MAX_GYRO_RAD_S)
+            & (ax.abs() <= MAX_ACCEL_G)
+            & (ay.abs() <= MAX_ACCEL_G)
+            & (az.abs() <= MAX_ACCEL_G)
+            & (s.height_m.abs() <= MAX_HEIGHT_M);
+        if !in_range {
+            return Err(if all_finite(&[p, q, r, ax, ay, az, s.height_m]) {
+                FlightError::SampleOutOfRange
+            } else {
+                FlightError::NonFiniteSample
+            });
         }
         let pos_sp = sp.position_m.unwrap_or([0.0, 0.0]);
         if !all_finite(&[
@@ -882,7 +977,7 @@ impl FlightController {
         let est = FlightError::Estimator;
 
         // 1. Attitude: Euler rates (eq. 2.8) at the previous estimate.
-        let (phi, theta) = (self.roll.angle_rad(), self.pitch.angle_rad());
+        let [phi, theta] = self.attitude_rad;
         let (sphi, cphi) = phi.sin_cos();
         let (sth, cth) = theta.sin_cos();
         let (roll_rate, pitch_rate, yaw_rate) = if cth.abs() > 0.1 {
@@ -895,34 +990,26 @@ impl FlightController {
         } else {
             (p, q, r)
         };
-        let (mut roll, mut pitch) = (self.roll, self.pitch);
-        // The high-pass integrator uses no accelerometer: skip the two atan2.
-        let tilt = if matches!(roll, AngleFilter::HighPass(_)) {
-            Err(EstimatorError::DegenerateMeasurement)
-        } else {
-            AccelTilt::from_accel(ax, ay, az)
-        };
-        match tilt {
-            Ok(tilt) => {
-                roll.update_angle(roll_rate, tilt.roll_rad, dt)
-                    .map_err(est)?;
-                pitch
-                    .update_angle(pitch_rate, tilt.pitch_rad, dt)
-                    .map_err(est)?;
-            }
-            // High-pass, or free fall (zero specific force: no gravity direction): gyro only.
-            Err(_) => {
-                roll.predict_angle(roll_rate, dt).map_err(est)?;
-                pitch.predict_angle(pitch_rate, dt).map_err(est)?;
-            }
+        // In place, with one copy to restore if this or a later estimator fails.
+        let attitude_before = self.attitude;
+        if let Err(e) = self
+            .attitude
+            .update([roll_rate, pitch_rate], [ax, ay, az], dt)
+        {
+            self.attitude = attitude_before;
+            return Err(est(e));
         }
+        let attitude_rad = self.attitude.angles_rad();
 
         // 2. Height.
         let mut vertical_speed = None;
         if s.new_height {
             vertical_speed = Some(self.vertical_speed);
-            if let Some(r) = vertical_speed.as_mut() {
-                r.update(s.height_m).map_err(est)?;
+            if let Some(r) = vertical_speed.as_mut()
+                && let Err(e) = r.update(s.height_m)
+            {
+                self.attitude = attitude_before;
+                return Err(est(e));
             }
         }
 
@@ -933,16 +1020,17 @@ impl FlightController {
         if let Some(f) = fix {
             if f.x_m.is_finite() && f.y_m.is_finite() {
                 let g = c.gravity_m_s2;
-                let accel =
-                    horizontal_acceleration(pitch.angle_rad(), roll.angle_rad(), ax * g, ay * g);
+                let [roll, pitch] = attitude_rad;
+                let accel = horizontal_acceleration(pitch, roll, ax * g, ay * g);
                 let dt_fix = if fix_age_s.is_finite() {
                     fix_age_s.min(1.0)
                 } else {
                     c.nominal_dt_s
                 };
-                self.position
-                    .update([f.x_m, f.y_m], accel, dt_fix)
-                    .map_err(est)?;
+                if let Err(e) = self.position.update([f.x_m, f.y_m], accel, dt_fix) {
+                    self.attitude = attitude_before;
+                    return Err(est(e));
+                }
                 fix_age_s = 0.0;
                 fix_dt = Some(dt_fix);
             } else {
@@ -951,8 +1039,7 @@ impl FlightController {
         }
 
         // Commit the estimators.
-        self.roll = roll;
-        self.pitch = pitch;
+        self.attitude_rad = attitude_rad;
         self.yaw_rad = wrap_pi(self.yaw_rad + yaw_rate * dt);
         self.body_rate = s.gyro_rad_s;
         if let Some(r) = vertical_speed {
@@ -990,9 +1077,10 @@ impl FlightController {
     }
 
     fn local_estimate(&self) -> LocalEstimate {
+        let [roll_rad, pitch_rad] = self.attitude_rad;
         LocalEstimate {
-            roll_rad: self.roll.angle_rad(),
-            pitch_rad: self.pitch.angle_rad(),
+            roll_rad,
+            pitch_rad,
             yaw_rad: self.yaw_rad,
             body_rate_rad_s: self.body_rate,
             height_m: self.height_m,
@@ -1059,10 +1147,8 @@ impl FlightController {
                     ..self.local_setpoint(sp)
                 };
                 let thrust = self.local.thrust_channel_for_speed(w) * self.local.tilt_factor(&est);
-                let out = self
-                    .local
-                    .update_with_thrust(&lsp, &est, dt, thrust)
-                    .map_err(local_err)?;
+                // Checked inputs (see `try_step`), a finite ramp: the local step cannot fail.
+                let out = self.local.run_checked(&lsp, &est, dt, Some(thrust));
                 self.motor_speed = out.motors;
                 self.limits = out.limits;
                 let ramp = ChannelCommand {
@@ -1097,7 +1183,8 @@ impl FlightController {
                 }
                 let est = self.local_estimate();
                 let lsp = self.local_setpoint(sp);
-                let out = self.local.update(&lsp, &est, dt).map_err(local_err)?;
+                // Checked inputs (see `try_step`): the local step cannot fail.
+                let out = self.local.run_checked(&lsp, &est, dt, None);
                 self.motor_speed = out.motors;
                 self.limits = out.limits;
             }

@@ -14,7 +14,7 @@ use quad_dynamics::{Allocation, ArDrone};
 use crate::allocation::PhysicalAllocator;
 use crate::mixer::{ChannelCommand, MixError, MixOutput, MotorLimits, RpmMixer};
 use crate::pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidError, PidInput};
-use crate::throttle::{tilt_compensation_speed, tilt_compensation_thrust};
+use crate::throttle::{tilt_floor, vertical_share_floored};
 use crate::util::all_finite;
 
 /// Lowest motor command while flying, counts of 0..511: about 0x50 keeps a running motor
@@ -452,7 +452,9 @@ pub struct LocalController {
     yaw: Pid,
     mixer: Mixer,
     hover_feed_forward: f32,
-    tilt_limit_rad: f32,
+    /// `cos(tilt_limit_rad)`, computed once: the floor of `cos(phi) cos(theta)` in the tilt
+    /// compensation.
+    tilt_floor: f32,
     physical: bool,
 }
 
@@ -483,7 +485,7 @@ impl LocalController {
             yaw: pid(config.yaw)?,
             mixer,
             hover_feed_forward: config.hover_feed_forward,
-            tilt_limit_rad: config.tilt_limit_rad,
+            tilt_floor: tilt_floor(config.tilt_limit_rad),
             physical,
         })
     }
@@ -566,11 +568,14 @@ impl LocalController {
         ]
     }
 
+    /// [`crate::tilt_compensation_thrust`] or [`crate::tilt_compensation_speed`] (by the
+    /// mixing), with the floor `cos(tilt_limit_rad)` computed once in `new`.
     fn tilt(&self, est: &LocalEstimate) -> f32 {
+        let c = vertical_share_floored(est.roll_rad, est.pitch_rad, self.tilt_floor);
         if self.physical {
-            tilt_compensation_thrust(est.roll_rad, est.pitch_rad, self.tilt_limit_rad)
+            1.0 / c
         } else {
-            tilt_compensation_speed(est.roll_rad, est.pitch_rad, self.tilt_limit_rad)
+            1.0 / c.sqrt()
         }
     }
 
@@ -630,44 +635,49 @@ impl LocalController {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(LocalError::Pid(PidError::InvalidDt));
         }
-        // Everything a PID or the mixer could reject is checked above, so the updates below
-        // cannot fail half-way: they run in place.
-        let inputs = self.inputs(setpoint, estimate, dt_s);
-        let mut u = [0.0f32; 4];
-        for (k, pid) in [
-            &mut self.height,
-            &mut self.roll,
-            &mut self.pitch,
-            &mut self.yaw,
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            if k == 0 && thrust.is_some() {
-                continue;
-            }
-            u[k] = pid.update_checked(&inputs[k]);
-        }
+        Ok(self.run_checked(setpoint, estimate, dt_s, thrust))
+    }
+
+    /// The step of [`LocalController::update`] (`thrust: None`) or
+    /// [`LocalController::update_with_thrust`], for inputs the caller has checked: every set
+    /// point, estimate and the thrust finite, `dt_s` finite and positive.
+    /// [`crate::FlightController`] checks its sample and set points once and builds these from
+    /// them and its (finite) estimators. Nothing here can fail, so the PIDs update in place.
+    #[inline]
+    pub(crate) fn run_checked(
+        &mut self,
+        setpoint: &LocalSetpoint,
+        estimate: &LocalEstimate,
+        dt_s: f32,
+        thrust: Option<f32>,
+    ) -> MixOutput {
+        let [h, r, p, y] = self.inputs(setpoint, estimate, dt_s);
         let k = self.tilt(estimate);
-        let t = thrust.unwrap_or(u[0] * k);
+        let t = match thrust {
+            Some(t) => t,
+            None => self.height.update_checked(&h) * k,
+        };
         let demand = ChannelCommand {
             thrust: t,
-            roll: u[1],
-            pitch: u[2],
-            yaw: u[3],
+            roll: self.roll.update_checked(&r),
+            pitch: self.pitch.update_checked(&p),
+            yaw: self.yaw.update_checked(&y),
         };
+        // No NaN: the PIDs' outputs are finite by construction and a given thrust was checked
+        // above; only a height PID without output limits near f32::MAX could overflow the
+        // thrust times the tilt factor (at most 1/cos(1.5)) to infinity, which the mixer
+        // bounds like any other huge demand (so this step cannot fail half-way).
         let out = match &self.mixer {
-            Mixer::Rpm(m) => m.mix(&demand),
-            Mixer::Physical(a) => a.allocate(&demand),
-        }
-        .map_err(LocalError::Mix)?;
+            Mixer::Rpm(m) => m.mix_finite(&demand),
+            Mixer::Physical(a) => a.allocate_finite(&demand),
+        };
         if thrust.is_none() {
             self.height.report_achieved(out.achieved.thrust / k);
         }
         self.roll.report_achieved(out.achieved.roll);
         self.pitch.report_achieved(out.achieved.pitch);
         self.yaw.report_achieved(out.achieved.yaw);
-        Ok(out)
+        out
     }
 
     /// The tilt compensation factor this controller applies for an estimate (speed or thrust

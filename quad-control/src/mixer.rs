@@ -222,6 +222,7 @@ pub fn mix_rpm(c: &ChannelCommand) -> [f32; 4] {
 /// assert_relative_eq!(back.pitch, -7.0, epsilon = 1e-3);
 /// ```
 #[must_use]
+#[inline]
 pub fn unmix_rpm(m: &[f32; 4]) -> ChannelCommand {
     let dot = |s: &[f32; 4]| s.iter().zip(m).map(|(s, m)| s * m).sum::<f32>();
     let k = core::f32::consts::SQRT_2 / 4.0;
@@ -281,6 +282,13 @@ impl RpmMixer {
         if !demand.is_finite() {
             return Err(MixError::NonFiniteDemand);
         }
+        Ok(self.mix_finite(demand))
+    }
+
+    /// [`RpmMixer::mix`] for a demand the caller knows to be finite (the local controller's
+    /// PIDs return finite outputs by construction).
+    #[inline]
+    pub(crate) fn mix_finite(&self, demand: &ChannelCommand) -> MixOutput {
         let d = demand.bounded();
         let rp: [f32; 4] = core::array::from_fn(|i| {
             FRAC_1_SQRT_2 * (ROLL_SIGN[i] * d.roll + PITCH_SIGN[i] * d.pitch)
@@ -288,23 +296,25 @@ impl RpmMixer {
         let yaw: [f32; 4] = core::array::from_fn(|i| YAW_SIGN[i] * d.yaw);
         let motors = prioritize(d.thrust, &rp, &yaw, self.limits);
         let achieved = unmix_rpm(&motors);
-        Ok(MixOutput {
+        MixOutput {
             motors,
             achieved,
             limits: ChannelLimits::of(demand, &achieved),
-        })
+        }
     }
 }
 
 /// Priority saturation on per-motor contributions: `motor_i = thrust + rp_i + yaw_i`, with the
 /// roll/pitch and yaw contributions each summing to zero over the motors (torque-only), and a
-/// thrust contribution equal on all motors.
+/// thrust contribution equal on all motors. Every input finite with magnitude at most about
+/// 1e36 (the callers bound theirs to 1e30), so that sums and spreads stay finite.
 ///
 /// 1. roll/pitch: scaled by `s_rp <= 1` so that their spread fits the range `max - min`;
 /// 2. yaw: the largest `s_y` in `[0, 1]` so that the spread of `rp + s_y yaw` still fits
 ///    (the spread is convex in `s_y`, so this is a minimum over motor pairs);
 /// 3. thrust: clamped to the interval that keeps every motor within the limits;
 /// 4. a final clamp removes f32 rounding beyond the limits.
+#[inline]
 pub(crate) fn prioritize(
     thrust: f32,
     rp: &[f32; 4],
@@ -314,42 +324,45 @@ pub(crate) fn prioritize(
     let range = limits.max - limits.min;
     let spread = |v: &[f32; 4]| max4(v) - min4(v);
 
-    // Demands beyond twice the range are infeasible anyway (torque-only contributions have
-    // spread >= their largest magnitude); bounding them first keeps every sum finite.
-    let bound = 2.0 * range;
-    let scale_to = |v: &[f32; 4]| {
-        let m = v.iter().fold(0.0f32, |m, x| max_f(m, x.abs()));
-        if m > bound { bound / m } else { 1.0 }
-    };
-    let s = scale_to(rp);
-    let mut rp_s: [f32; 4] = core::array::from_fn(|i| rp[i] * s);
-    let s = scale_to(yaw);
-    let yaw_b: [f32; 4] = core::array::from_fn(|i| yaw[i] * s);
-
+    // 1. Roll and pitch. Inputs are bounded by the callers (1e30), so the spread is finite;
+    // one scale factor keeps the tilt direction.
+    let mut rp_s = *rp;
     let rp_spread = spread(&rp_s);
     if rp_spread > range {
         let k = range / rp_spread;
         rp_s.iter_mut().for_each(|v| *v *= k);
     }
 
-    let mut s_yaw = 1.0f32;
-    let full: [f32; 4] = core::array::from_fn(|i| rp_s[i] + yaw_b[i]);
-    // The common case: everything fits, no pair needs looking at.
-    let fits = spread(&full) <= range;
-    for i in (0..4).filter(|_| !fits) {
-        for j in 0..4 {
-            let slope = yaw_b[i] - yaw_b[j];
-            let base = rp_s[i] - rp_s[j];
-            if slope > 0.0 && base + slope > range {
-                s_yaw = min_f(s_yaw, (range - base) / slope);
+    // 2. Yaw. The common case: everything fits, no pair needs looking at.
+    let full: [f32; 4] = core::array::from_fn(|i| rp_s[i] + yaw[i]);
+    let (full_min, full_max) = (min4(&full), max4(&full));
+    let (a, a_min, a_max) = if full_max - full_min <= range {
+        (full, full_min, full_max)
+    } else {
+        // Yaw beyond twice the range is infeasible anyway (a torque-only contribution has
+        // spread >= its largest magnitude); bounding it first keeps every difference finite.
+        let bound = 2.0 * range;
+        let m = yaw.iter().fold(0.0f32, |m, x| max_f(m, x.abs()));
+        let s = if m > bound { bound / m } else { 1.0 };
+        let yaw_b: [f32; 4] = core::array::from_fn(|i| yaw[i] * s);
+        let mut s_yaw = 1.0f32;
+        for i in 0..4 {
+            for j in 0..4 {
+                let slope = yaw_b[i] - yaw_b[j];
+                let base = rp_s[i] - rp_s[j];
+                if slope > 0.0 && base + slope > range {
+                    s_yaw = min_f(s_yaw, (range - base) / slope);
+                }
             }
         }
-    }
-    let s_yaw = clamp_f(s_yaw, 0.0, 1.0);
-    let a: [f32; 4] = core::array::from_fn(|i| rp_s[i] + s_yaw * yaw_b[i]);
+        let s_yaw = clamp_f(s_yaw, 0.0, 1.0);
+        let a: [f32; 4] = core::array::from_fn(|i| rp_s[i] + s_yaw * yaw_b[i]);
+        (a, min4(&a), max4(&a))
+    };
 
-    let lo = limits.min - min4(&a);
-    let hi = limits.max - max4(&a);
+    // 3. Thrust.
+    let lo = limits.min - a_min;
+    let hi = limits.max - a_max;
     let t = if lo <= hi {
         thrust.clamp(lo, hi)
     } else {

@@ -282,6 +282,17 @@ pub struct Pid {
     /// Output actually achieved (after own limits and the mixer's report), of the last update.
     achieved: f32,
     initialized: bool,
+    /// The configuration is the thesis' channel (derivative from the measured rate, no
+    /// derivative low-pass, clamping anti-windup): decided once per configuration, so that the
+    /// update runs a copy of the law with those branches resolved.
+    simple: bool,
+}
+
+/// Whether `config` is the thesis' channel (see `Pid::simple`).
+fn is_simple(config: &PidConfig) -> bool {
+    config.derivative == DerivativeMode::MeasuredRate
+        && config.derivative_lowpass_s == 0.0
+        && config.anti_windup == AntiWindup::Clamp
 }
 
 impl Pid {
@@ -299,6 +310,7 @@ impl Pid {
             unlimited: 0.0,
             achieved: 0.0,
             initialized: false,
+            simple: is_simple(&config),
         })
     }
 
@@ -320,21 +332,20 @@ impl Pid {
             self.initialized = false;
         }
         self.config = config;
+        self.simple = is_simple(&config);
         self.integral = clamp_sym(self.integral, config.integral_limit);
         Ok(())
     }
 
     /// Back to rest: integrator, derivative filter and history cleared.
     pub fn reset(&mut self) {
-        *self = Self {
-            config: self.config,
-            integral: 0.0,
-            previous: 0.0,
-            derivative: 0.0,
-            unlimited: 0.0,
-            achieved: 0.0,
-            initialized: false,
-        };
+        // Field by field: the configuration is not copied.
+        self.integral = 0.0;
+        self.previous = 0.0;
+        self.derivative = 0.0;
+        self.unlimited = 0.0;
+        self.achieved = 0.0;
+        self.initialized = false;
     }
 
     /// The integrator, in output units.
@@ -357,6 +368,7 @@ impl Pid {
     }
 
     /// The error term as the update computes it: wrapped (if configured) and saturated.
+    #[inline(always)]
     fn error(&self, input: &PidInput) -> f32 {
         let mut e = bounded(input.setpoint - input.measurement);
         if self.config.wrap_error {
@@ -423,15 +435,20 @@ impl Pid {
 
     /// [`Pid::update`] for an input the caller has already checked (finite values, finite
     /// positive dt): the controllers check all their PIDs' inputs at once.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn update_checked(&mut self, input: &PidInput) -> f32 {
         // Fast path in plain f32; only if something overflowed (kp * 1e38, a tiny dt, ...) is
         // the step recomputed with every term bounded to f32::MAX / 8, so that no finite input
-        // can make the state non-finite.
-        let mut next = self.compute(input, |x| x);
-        if !(next.unlimited.is_finite() && next.integral.is_finite() && next.derivative.is_finite())
-        {
-            next = self.compute(input, bounded);
+        // can make the state non-finite. `unlimited` is the sum of the integral, the derivative
+        // and two more terms: it is finite only if every one of them is (a non-finite summand
+        // makes the sum infinite or NaN), so one check covers all three stored values.
+        let mut next = if self.simple {
+            self.compute(input, |x| x, true)
+        } else {
+            self.compute(input, |x| x, false)
+        };
+        if !next.unlimited.is_finite() {
+            next = self.compute_bounded(*input);
         }
         self.integral = next.integral;
         self.derivative = next.derivative;
@@ -442,16 +459,32 @@ impl Pid {
         next.output
     }
 
+    /// The overflow fallback of [`Pid::update_checked`], out of line so that the fast path
+    /// stays small enough to inline.
+    #[cold]
+    #[inline(never)]
+    fn compute_bounded(&self, input: PidInput) -> Step {
+        // By value: the input is only written to memory on this cold path.
+        self.compute(&input, bounded, false)
+    }
+
+    /// The control law. `simple` is `true` only for a configuration with [`is_simple`]; the
+    /// branches it skips are then the ones that configuration never takes, so both values give
+    /// the same result (`simple = false` is always correct).
     #[inline(always)]
-    fn compute(&self, input: &PidInput, b: impl Fn(f32) -> f32) -> Step {
+    fn compute(&self, input: &PidInput, b: impl Fn(f32) -> f32, simple: bool) -> Step {
         let c = &self.config;
         let dt = input.dt_s;
         let e = self.error(input);
         let p = b(c.kp * e);
         let ff = b(input.feed_forward);
 
-        let raw_d = b(self.raw_derivative(input, e, &b));
-        let d = if c.derivative_lowpass_s > 0.0 && self.initialized {
+        let raw_d = if simple {
+            b(-c.kd * input.rate)
+        } else {
+            b(self.raw_derivative(input, e, &b))
+        };
+        let d = if !simple && c.derivative_lowpass_s > 0.0 && self.initialized {
             self.derivative + dt / (c.derivative_lowpass_s + dt) * (raw_d - self.derivative)
         } else {
             raw_d
@@ -460,7 +493,8 @@ impl Pid {
         // Integrator: candidate step, then anti-windup.
         let e_int = if e.abs() <= c.integral_band { e } else { 0.0 };
         let mut integral = b(self.integral + b(c.ki * e_int * dt));
-        if let AntiWindup::BackCalculation { tracking_time_s } = c.anti_windup
+        if !simple
+            && let AntiWindup::BackCalculation { tracking_time_s } = c.anti_windup
             && self.initialized
         {
             let excess = b(self.achieved - self.unlimited);
@@ -468,7 +502,7 @@ impl Pid {
             let k = min_f(dt / tracking_time_s, 1.0);
             integral = b(integral + k * excess);
         }
-        if c.anti_windup != AntiWindup::None && integral != self.integral {
+        if (simple || c.anti_windup != AntiWindup::None) && integral != self.integral {
             let previous_limit = if self.initialized {
                 self.limit()
             } else {
@@ -488,7 +522,11 @@ impl Pid {
         Step {
             integral,
             derivative: d,
-            previous: self.history(input, e),
+            previous: if simple {
+                input.measurement
+            } else {
+                self.history(input, e)
+            },
             unlimited,
             output: clamp_f(unlimited, c.output_min, c.output_max),
         }
@@ -499,8 +537,8 @@ impl Pid {
     /// the next update's anti-windup. Non-finite values are ignored.
     pub fn report_achieved(&mut self, achieved: f32) {
         if achieved.is_finite() {
-            // Only ever tighten: the achieved value lies between the unlimited demand and what
-            // the mixer produced.
+            // Replaces the PID's own (output-limited) value: the mixer's achieved value is what
+            // the plant got, so the next update's anti-windup compares the demand with it.
             self.achieved = achieved;
         }
     }
@@ -563,5 +601,12 @@ struct Step {
 /// NaN stays NaN (so the fast path of `update` notices it).
 #[inline(always)]
 fn clamp_sym(x: f32, limit: f32) -> f32 {
-    x.clamp(-limit, limit)
+    // Plain compares (no assertion on the limits, which are validated): NaN fails both.
+    if x < -limit {
+        -limit
+    } else if x > limit {
+        limit
+    } else {
+        x
+    }
 }

@@ -10,7 +10,18 @@ use num_traits::Float;
 /// the body z axis (element R33 of eq. 2.6), never below the limit, so the compensation stops
 /// growing beyond `tilt_limit_rad` and never divides by zero or a negative number (inverted).
 fn vertical_share(roll_rad: f32, pitch_rad: f32, tilt_limit_rad: f32) -> f32 {
-    let floor = tilt_limit_rad.clamp(0.0, 1.5).cos();
+    vertical_share_floored(roll_rad, pitch_rad, tilt_floor(tilt_limit_rad))
+}
+
+/// `cos(tilt_limit_rad)` with the limit clamped to [0, 1.5] rad: the floor of
+/// [`vertical_share_floored`], computed once by the controllers (not per step).
+pub(crate) fn tilt_floor(tilt_limit_rad: f32) -> f32 {
+    tilt_limit_rad.clamp(0.0, 1.5).cos()
+}
+
+/// `cos(phi) cos(theta)` floored at `floor` (from [`tilt_floor`]); a NaN angle gives `floor`.
+#[inline]
+pub(crate) fn vertical_share_floored(roll_rad: f32, pitch_rad: f32, floor: f32) -> f32 {
     let c = roll_rad.cos() * pitch_rad.cos();
     if c.is_nan() { floor } else { c.max(floor) }
 }

@@ -16,9 +16,12 @@ pub(crate) fn bounded(x: f32) -> f32 {
     if x.is_nan() { 0.0 } else { x.clamp(-BIG, BIG) }
 }
 
-/// `true` if every value is finite.
+/// `true` if every value is finite. `v * 0` is a zero for finite `v` and NaN for an infinity
+/// or NaN, so the sum of them is zero exactly when every value is finite: two arithmetic
+/// instructions per value and one compare, no branch per value.
+#[inline(always)]
 pub(crate) fn all_finite(values: &[f32]) -> bool {
-    values.iter().all(|v| v.is_finite())
+    values.iter().fold(0.0f32, |acc, v| acc + v * 0.0) == 0.0
 }
 
 /// `x` wrapped to (-pi, pi] (finite `x`; exact for |x| < 2 pi up to one rounding).

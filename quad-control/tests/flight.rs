@@ -3,8 +3,8 @@
 //! 25 Hz), on the ground at first: take-off, hover, position hold at a yaw, landing, failsafe.
 
 use quad_control::{
-    FlightConfig, FlightController, FlightError, FlightMode, FlightOutput, ImuSample, PositionFix,
-    SetPoints,
+    AttitudeEstimator, FlightConfig, FlightController, FlightError, FlightMode, FlightOutput,
+    ImuSample, PositionFix, SetPoints,
 };
 use quad_dynamics::{ArDrone, Input, Model, State};
 
@@ -273,4 +273,95 @@ fn physical_allocation_takes_off_and_hovers() {
     for p in out.motor_pwm {
         assert!((300..=340).contains(&p), "hover pwm {p}");
     }
+}
+
+/// Every attitude estimator: a rejected sample of each kind (NaN accelerometer, dt out of range,
+/// height beyond the sensor, infinite set point) changes nothing but the rejected-sample counter,
+/// so the next valid sample gives exactly what it gives a controller that never saw it, and the
+/// rejected output is the last valid command.
+#[test]
+fn a_rejected_sample_changes_nothing_for_every_estimator() {
+    let estimators = [
+        AttitudeEstimator::HighPass {
+            time_constant_s: 2.0,
+        },
+        AttitudeEstimator::Complementary {
+            time_constant_s: 0.5,
+        },
+        AttitudeEstimator::Kalman(Default::default()),
+        AttitudeEstimator::DriverKalman(Default::default()),
+    ];
+    for attitude_estimator in estimators {
+        let config = FlightConfig {
+            attitude_estimator,
+            ..FlightConfig::ardrone()
+        };
+        let mut fc = FlightController::new(config).unwrap();
+        let mut sim = Sim::on_ground();
+        let sp = SetPoints {
+            height_m: 1.0,
+            position_m: Some([0.2, -0.1]),
+            ..SetPoints::default()
+        };
+        let last = run(&mut fc, &mut sim, &sp, 3.0);
+        assert_eq!(last.mode, FlightMode::Flying);
+        let good = sim.sense();
+        let mut bads = [good; 3];
+        bads[0].accel_g[0] = f32::NAN;
+        bads[1].dt_s = 0.5;
+        bads[2].height_m = 1e3;
+        let before = fc;
+        for (k, bad) in bads.iter().enumerate() {
+            let r = fc.step(bad, &sp, sim.fix().as_ref()).unwrap_err();
+            assert_eq!(r.output.motor_speed_rad_s, last.motor_speed_rad_s);
+            assert_eq!(r.output.estimate, last.estimate);
+            assert_eq!(r.output.rejected_in_a_row, k as u32 + 1);
+        }
+        let bad_sp = SetPoints {
+            yaw_rad: f32::INFINITY,
+            ..sp
+        };
+        let r = fc.step(&good, &bad_sp, None).unwrap_err();
+        assert_eq!(r.error, FlightError::NonFiniteSetPoint);
+        let (mut a, mut b) = (fc, before);
+        let fix = sim.fix();
+        assert_eq!(
+            a.step(&good, &sp, fix.as_ref()).unwrap(),
+            b.step(&good, &sp, fix.as_ref()).unwrap(),
+            "{attitude_estimator:?}"
+        );
+        assert_eq!(a, b, "{attitude_estimator:?}");
+    }
+}
+
+/// Every scalar of the configuration is checked under its own name.
+#[test]
+fn invalid_flight_configs_are_named() {
+    let bad = |c: FlightConfig| FlightController::new(c).unwrap_err();
+    let base = FlightConfig::ardrone();
+    assert_eq!(
+        bad(FlightConfig {
+            fix_timeout_s: 0.0,
+            ..base
+        }),
+        FlightError::InvalidConfig {
+            field: "fix_timeout_s"
+        }
+    );
+    assert_eq!(
+        bad(FlightConfig {
+            failsafe_descent_s: f32::NAN,
+            ..base
+        }),
+        FlightError::InvalidConfig {
+            field: "failsafe_descent_s"
+        }
+    );
+    assert_eq!(
+        bad(FlightConfig {
+            dt_max_s: 1e-5,
+            ..base
+        }),
+        FlightError::InvalidConfig { field: "dt_max_s" }
+    );
 }

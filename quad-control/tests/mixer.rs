@@ -131,6 +131,23 @@ proptest! {
                 prop_assert!((a.yaw - d.yaw).abs() <= t, "yaw fit but was cut: {a:?} for {d:?}");
             }
         }
+        // What is cut is cut no more than needed: a cut of roll/pitch or of yaw uses the whole
+        // range (the motor spread reaches max - min), and a cut of thrust puts a motor on the
+        // limit in that direction (the achieved thrust is the closest feasible one). A mixer
+        // that dropped yaw or centred the thrust whenever the demand is infeasible fails here.
+        let m = out.motors;
+        let top = m.iter().copied().fold(f32::MIN, f32::max);
+        let bottom = m.iter().copied().fold(f32::MAX, f32::min);
+        let rp_cut = (a.roll - d.roll).abs() > t || (a.pitch - d.pitch).abs() > t;
+        if rp_cut || (a.yaw - d.yaw).abs() > t {
+            prop_assert!(top - bottom >= range - t, "cut but range unused: {m:?} for {d:?}");
+        }
+        if a.thrust < d.thrust - t {
+            prop_assert!(top >= l.max - t, "thrust cut but no motor at max: {m:?}");
+        }
+        if a.thrust > d.thrust + t {
+            prop_assert!(bottom <= l.min + t, "thrust raised but no motor at min: {m:?}");
+        }
         // Direction of the tilt demand kept, magnitudes never grow, yaw keeps its sign.
         prop_assert!((a.roll * d.pitch - a.pitch * d.roll).abs() <= t * (d.roll.abs() + d.pitch.abs()));
         prop_assert!(a.roll.abs() <= d.roll.abs() + t && a.pitch.abs() <= d.pitch.abs() + t);

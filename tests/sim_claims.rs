@@ -203,3 +203,25 @@ fn global_filter_acceleration_needs_the_yaw_rotation() {
     assert!(printed[0] > 2.0 * good[0], "{printed:?} vs {good:?}");
     assert!(printed[1] > 1.1 * good[1], "{printed:?} vs {good:?}");
 }
+
+/// The FlightController's own position filters run in the earth frame, so it must rotate the
+/// heading-frame acceleration of 4.33/4.34 by the yaw before it feeds them (see
+/// docs/errata.md). Flying the realistic circle on the complementary and on the Kalman filter,
+/// the radial error at yaw 45 degrees stays close to the one at yaw 0 (without the rotation
+/// the complementary circle diverged and the Kalman one reached 23 % of the radius, against
+/// 10 % and 4 % at yaw 0, seed 1).
+#[test]
+fn flight_controller_position_filters_work_at_any_yaw() {
+    for filter in [GlobalFilter::Complementary, GlobalFilter::Kalman] {
+        let radial = |yaw_deg: f64| {
+            let s = Scenario::circle(SimConfig::realistic(1), filter, yaw_deg.to_radians(), 1.0);
+            let run = quad::sim::simulate(&s).unwrap();
+            assert!(run.completed(), "{filter:?} at yaw {yaw_deg} diverged");
+            circle_metrics(&run).unwrap().0
+        };
+        let (at_0, at_45) = (radial(0.0), radial(45.0));
+        eprintln!("{filter:?}: {at_0:.2} % at yaw 0, {at_45:.2} % at yaw 45");
+        // Yaw changes only which noise samples fall where: allow 30 % plus one point.
+        assert!(at_45 < 1.3 * at_0 + 1.0, "{filter:?}: {at_45} % at 45 vs {at_0} % at 0");
+    }
+}

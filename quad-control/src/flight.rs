@@ -1021,7 +1021,15 @@ impl FlightController {
             if f.x_m.is_finite() && f.y_m.is_finite() {
                 let g = c.gravity_m_s2;
                 let [roll, pitch] = attitude_rad;
-                let accel = horizontal_acceleration(pitch, roll, ax * g, ay * g);
+                // 4.33/4.34 give the acceleration in the heading frame (forward, left); the
+                // position filters run in the earth frame, so rotate it by the yaw (the thesis
+                // only flew at yaw 0, where the two agree; see docs/errata.md).
+                let [a_f, a_l] = horizontal_acceleration(pitch, roll, ax * g, ay * g);
+                let (sin_yaw, cos_yaw) = (self.yaw_rad + yaw_rate * dt).sin_cos();
+                let accel = [
+                    cos_yaw * a_f - sin_yaw * a_l,
+                    sin_yaw * a_f + cos_yaw * a_l,
+                ];
                 let dt_fix = if fix_age_s.is_finite() {
                     fix_age_s.min(1.0)
                 } else {

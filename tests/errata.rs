@@ -74,7 +74,10 @@ fn every_test_named_in_the_errata_exists() {
                 .any(|s| s.contains(&as_fn) || s.contains(&as_macro_arg))
         })
         .collect();
-    assert!(missing.is_empty(), "errata name tests that do not exist: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "errata name tests that do not exist: {missing:?}"
+    );
 }
 
 #[test]

@@ -222,6 +222,9 @@ fn flight_controller_position_filters_work_at_any_yaw() {
         let (at_0, at_45) = (radial(0.0), radial(45.0));
         eprintln!("{filter:?}: {at_0:.2} % at yaw 0, {at_45:.2} % at yaw 45");
         // Yaw changes only which noise samples fall where: allow 30 % plus one point.
-        assert!(at_45 < 1.3 * at_0 + 1.0, "{filter:?}: {at_45} % at 45 vs {at_0} % at 0");
+        assert!(
+            at_45 < 1.3 * at_0 + 1.0,
+            "{filter:?}: {at_45} % at 45 vs {at_0} % at 0"
+        );
     }
 }

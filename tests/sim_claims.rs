@@ -30,11 +30,22 @@ fn perfect_circle_radial_error_at_most_2_percent() {
 /// Realistic mode, with the Kinect noise of equation 3.10 (sigma 0.025 m on x, 0.007 m on y),
 /// the identified scale and offset, and the low-pass global filter the thesis flew: within the
 /// thesis' 10 % (section 5.3.3).
+///
+/// And the loop must be the realistic one: the perfect loop flies this circle at 1.0 %, the
+/// realistic one at 2.7 % and 3.8 % for these seeds (median 3.7 % over 1000 seeds). A
+/// "realistic" mode that fed the controller the true state would pass the 10 % bound and fails
+/// the lower bound of 1.5 %. (Ideal sensors through the FlightController's filters give 2.2 %:
+/// the filters' lag alone; the sensor models are checked in tests/sim_loop.rs.)
 #[test]
 fn realistic_circle_radial_error_within_10_percent() {
     for (seed, yaw) in [(1, 0.0), (2, 45.0)] {
         let e = circle(SimConfig::realistic(seed), yaw);
+        eprintln!("seed {seed}, yaw {yaw}: {e:.3} % of the radius");
         assert!(e <= 10.0, "seed {seed}, yaw {yaw}: {e:.3} % of the radius");
+        assert!(
+            e >= 1.5,
+            "seed {seed}, yaw {yaw}: {e:.3} %, as good as the perfect loop"
+        );
     }
 }
 

@@ -143,6 +143,16 @@ fn bad_scenarios_name_the_field() {
         e.to_string().contains("reference.local.steps[1].height_m"),
         "{e}"
     );
+
+    // The models are configuration too: a NaN pre-roll is refused by name, not read as 0 s.
+    let mut models = Models::experiments();
+    models.preroll_s = f64::NAN;
+    match simulate_with(&hover(SimConfig::realistic(1), 1.0), &models) {
+        Err(SimError::Config(ConfigError::NonPhysical { field, .. })) => {
+            assert_eq!(field, "models.preroll_s");
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 /// A diverging run stops with a report of when and why; every recorded state is finite (no

@@ -33,7 +33,7 @@ use quad_sensors::{
 };
 
 use super::bank::{BankConfig, FilterBank};
-use super::config::{ConfigError, Mode};
+use super::config::{ConfigError, Mode, check_range};
 use super::divergence::{Divergence, DivergenceReason, EnvelopeState, check_envelope};
 use super::record::{Outcome, Run, Sample};
 use super::scenario::{GlobalFilter, LocalFilter, Reference, Scenario, Setpoint};
@@ -42,7 +42,8 @@ use super::scenario::{GlobalFilter, LocalFilter, Reference, Scenario, Setpoint};
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum SimError {
-    /// The scenario or its configuration is invalid (the error names the field).
+    /// The scenario, its configuration or [`Models::preroll_s`] is invalid (the error names
+    /// the field: `config.plant_rate_hz`, `models.preroll_s`, ...).
     Config(ConfigError),
     /// A family crate refused the configuration the simulator built from the scenario.
     Setup {
@@ -198,8 +199,10 @@ impl Models {
     ///
     /// - no integral action on height and position (`ki = 0`): "for constant position target
     ///   tracking with force as control input, integral term is usually not necessary" (4.1).
-    ///   The shipped `ki = 0.1 wn^3 / G` adds a slow closed-loop pole near `-0.1 wn`, which gives
-    ///   14 % overshoot and a 3 s tail on the height steps and a circle 15 % too wide;
+    ///   The shipped `ki = 0.1 wn^3 / G` adds a slow closed-loop pole near `-0.1 wn`: with it
+    ///   (and the shipped 1.5 rad/s position loop below) the perfect circle comes out 14 %
+    ///   too wide; on the height steps, where quad-control's integral band keeps it small, it
+    ///   raises the overshoot from 0.2 % to 0.8 % (summary rows `perfect, family defaults`);
     /// - position loop natural frequency 2.5 rad/s, damping 0.9 (`kp = 6.25`, `kd = 4.5`): the
     ///   shipped 1.5 rad/s flies the 20 s circle 2.8 % too small (`|G(j w)| < 1` at
     ///   `w = 0.31 rad/s`), more than the 2 % the perfect loop must meet;
@@ -259,8 +262,9 @@ impl Models {
 /// samples recorded before the divergence (none of them holds a NaN).
 ///
 /// # Errors
-/// [`SimError::Config`] naming the first invalid field; [`SimError::Setup`] when a family
-/// crate refuses the configuration.
+/// [`SimError::Config`] naming the first invalid field of the scenario (or
+/// `models.preroll_s`); [`SimError::Setup`] when a family crate refuses the configuration (a
+/// model or gain in [`Models`] out of its range).
 pub fn simulate(scenario: &Scenario) -> Result<Run, SimError> {
     simulate_with(scenario, &Models::experiments())
 }
@@ -397,6 +401,15 @@ impl Simulator {
     /// As [`simulate`].
     pub fn new(scenario: &Scenario, models: &Models) -> Result<Self, SimError> {
         scenario.validate()?;
+        // A NaN or negative pre-roll would otherwise become 0 s without a word (`max(0)`),
+        // and the realistic run would "diverge" at t = 0 on the floor.
+        check_range(
+            "models.preroll_s",
+            models.preroll_s,
+            0.0,
+            600.0,
+            "0 s <= pre-roll <= 600 s",
+        )?;
         let c = &scenario.config;
         let mut models = models.clone();
         if c.mode == Mode::Perfect {
@@ -527,14 +540,16 @@ impl Simulator {
         self.tick >= self.ticks || self.outcome.is_some()
     }
 
-    /// Run until the end (or a divergence).
+    /// Run until the end of the scenario's `duration_s` (or a divergence).
     pub fn run_to_end(&mut self) {
         while !self.finished() {
             self.step();
         }
     }
 
-    /// The run so far.
+    /// The run so far (its samples, and [`Outcome::Completed`] unless it diverged; a run
+    /// stopped before its end by the caller also reads as completed, with `end_time_s`
+    /// telling how far it got, s).
     pub fn finish(self) -> Run {
         let end_time_s = self.time_s();
         Run {
@@ -563,7 +578,8 @@ impl Simulator {
         self.tick < self.preroll_ticks
     }
 
-    /// One plant tick: sensors, controller and recording when due, then one RK4 step.
+    /// One plant tick of `1 / plant_rate_hz` s: sensors, controller and recording when due,
+    /// then one RK4 step. Does nothing once [`Simulator::finished`].
     pub fn step(&mut self) {
         if self.finished() {
             return;

@@ -134,6 +134,8 @@ fn fly(out: &mut ExperimentOutput, scenario: &Scenario) -> Result<Run, SimError>
 /// band `band` (m for height, rad for angles). Channel: 0 roll, 1 pitch, 2 yaw, 3 height.
 ///
 /// Each step's window runs from its change to the next change (or the end of the run).
+/// Returns, per step, `(time of the change in s, target in m or rad, metrics)`; the metrics'
+/// steady-state error is in the channel's unit (m or rad).
 pub fn local_step_metrics(
     run: &Run,
     channel: usize,

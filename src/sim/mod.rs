@@ -48,7 +48,7 @@ pub use config::{BodyDrag, ConfigError, DivergenceLimits, Mode, SimConfig};
 pub use divergence::{Divergence, DivergenceReason, EnvelopeState, check_envelope};
 pub use engine::{Models, SimError, Simulator, simulate, simulate_with, thesis_gyro_pitch};
 pub use experiments::{
-    ExperimentOutput, Figure, ThesisError, ThesisOptions, circle, circle_metrics,
+    ExperimentOutput, Figure, ReplayFigure, ThesisError, ThesisOptions, circle, circle_metrics,
     direct_integration_drift, family_defaults_check, filter_metrics, filters_at_rest,
     filters_roll_step, local_reference_following, local_step_metrics, mode_name,
     monte_carlo_flight, monte_carlo_flights, point_to_point, run_all, tracking_error,

@@ -123,6 +123,48 @@ fn bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
     Some((x, y))
 }
 
+/// The corner of the plot area where the legend hides the fewest points.
+///
+/// The legend box is taken as 30 % of the plot width (labels of up to about 35 characters)
+/// and 20 px per series of the plot height (the panel's height less about 90 px of caption,
+/// axis labels and margins); ties go to the upper right.
+fn legend_corner(
+    panel: &Panel,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    height_px: u32,
+) -> SeriesLabelPosition {
+    let plot_px = f64::from(height_px.saturating_sub(90).max(60));
+    let h = (panel.series.len() as f64 * 20.0 / plot_px).min(1.0);
+    let w = 0.3;
+    let corners = [
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - w, 1.0),
+            (1.0 - h, 1.0),
+        ),
+        (SeriesLabelPosition::UpperLeft, (0.0, w), (1.0 - h, 1.0)),
+        (SeriesLabelPosition::LowerRight, (1.0 - w, 1.0), (0.0, h)),
+        (SeriesLabelPosition::LowerLeft, (0.0, w), (0.0, h)),
+    ];
+    let (sx, sy) = ((x1 - x0).max(1e-12), (y1 - y0).max(1e-12));
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (pos, (fx0, fx1), (fy0, fy1)) in corners {
+        let hidden = panel
+            .series
+            .iter()
+            .flat_map(|s| &s.points)
+            .filter(|(a, b)| {
+                let (u, v) = ((a - x0) / sx, (b - y0) / sy);
+                u >= fx0 && u <= fx1 && v >= fy0 && v <= fy1
+            })
+            .count();
+        if hidden < best.0 {
+            best = (hidden, pos);
+        }
+    }
+    best.1
+}
+
 /// Write `panels` stacked vertically into one SVG file at `path` (parent directories are
 /// created), 900 px wide and 300 px per panel (600 px for an equal-axes panel).
 pub fn write_svg(path: &Path, title: &str, panels: &[Panel]) -> Result<(), PlotError> {
@@ -181,7 +223,7 @@ pub fn write_svg(path: &Path, title: &str, panels: &[Panel]) -> Result<(), PlotE
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(panel, ((x0, x1), (y0, y1)), heights[i]))
             .draw()
             .map_err(backend)?;
     }
@@ -219,6 +261,27 @@ mod tests {
         assert!(svg.starts_with("<svg"));
         assert!(svg.contains("Figure X") && svg.contains("sin t"));
         std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn legend_goes_where_it_hides_the_fewest_points() {
+        // A line rising from lower left to upper right: both those corners are covered, the
+        // upper left is free.
+        let t: Vec<f64> = (0..=100).map(f64::from).collect();
+        let p = Panel::time("rise", "y", vec![Series::new("y = t", &t, &t)]);
+        let r = bounds(&p).unwrap();
+        assert!(matches!(
+            legend_corner(&p, r, 300),
+            SeriesLabelPosition::UpperLeft
+        ));
+        // A falling line leaves the upper right free.
+        let y: Vec<f64> = t.iter().map(|t| 100.0 - t).collect();
+        let p = Panel::time("fall", "y", vec![Series::new("y = 100 - t", &t, &y)]);
+        let r = bounds(&p).unwrap();
+        assert!(matches!(
+            legend_corner(&p, r, 300),
+            SeriesLabelPosition::UpperRight
+        ));
     }
 
     #[test]

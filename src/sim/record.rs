@@ -150,7 +150,8 @@ impl Run {
         matches!(self.outcome, Outcome::Completed)
     }
 
-    /// One column of the samples (by accessor), from `from_s` on.
+    /// One column of the samples (by accessor), from scenario time `from_s` (s) on: the
+    /// sample times (s) and the values (in the accessor's unit).
     pub fn series(&self, from_s: f64, f: impl Fn(&Sample) -> f64) -> (Vec<f64>, Vec<f64>) {
         self.samples
             .iter()

@@ -101,15 +101,18 @@ make -s -C examples/c sanitize BUILD="$BUILD/host-san" QUAD_LIB="$HOST_LIB"
 cmp "$BUILD/host-san/driver_loop_san.out" "$BUILD/host/driver_loop.out" \
     || die "the sanitizer build prints something else"
 
-step "ARM: staticlib for $ARM_TARGET with Debian's rustc (Thumb-2, opt-level s, LTO)"
-# The firmware build of quad-ffi/README.md. rustc warns that thumb-mode is an unstable target
-# feature; the result is ordinary ARMv7 Thumb-2 code interworking with the ARM-mode std.
+step "ARM: staticlib for $ARM_TARGET with Debian's rustc (Thumb-2, profile firmware)"
+# The firmware build of quad-ffi/README.md: the root Cargo.toml's `firmware` profile (opt-level
+# z, fat LTO, one codegen unit, panics still unwind to the C boundary), the staticlib alone
+# (built together with the cdylib and rlib, the step is not proven unwind-free and std's panic
+# machinery stays linked). rustc warns that thumb-mode is an unstable target feature; the
+# result is ordinary ARMv7 Thumb-2 code interworking with the ARM-mode std.
 RUSTC=/usr/bin/rustc CARGO_TARGET_ARMV7_UNKNOWN_LINUX_GNUEABIHF_LINKER=arm-linux-gnueabihf-gcc \
     CARGO_TARGET_ARMV7_UNKNOWN_LINUX_GNUEABIHF_RUSTFLAGS="-C target-feature=+thumb-mode" \
-    CARGO_PROFILE_RELEASE_OPT_LEVEL=s CARGO_PROFILE_RELEASE_LTO=fat \
-    CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 CARGO_TARGET_DIR=$ARM_TARGET_DIR \
-    cargo build --locked --release -p quad-ffi --target $ARM_TARGET
-ARM_LIB=$ARM_TARGET_DIR/$ARM_TARGET/release/libquad_ffi.a
+    CARGO_TARGET_DIR=$ARM_TARGET_DIR \
+    cargo rustc --locked --profile firmware -p quad-ffi --lib --crate-type staticlib \
+    --target $ARM_TARGET
+ARM_LIB=$ARM_TARGET_DIR/$ARM_TARGET/firmware/libquad_ffi.a
 make -s -C examples/c all cxx "$BUILD/arm/empty" BUILD="$BUILD/arm" QUAD_LIB="$ARM_LIB" \
     CC=arm-linux-gnueabihf-gcc CXX=arm-linux-gnueabihf-g++
 file "$BUILD/arm/driver_loop" | grep -q 'ELF 32-bit LSB.*ARM' || die "not a 32-bit ARM binary"
@@ -170,8 +173,11 @@ done
 added=$(($(size_line "$BUILD/arm/minimal") - $(size_line "$BUILD/arm/empty")))
 symbols=$(arm-linux-gnueabihf-nm "$BUILD/arm/minimal")
 if [[ $symbols == *rust_begin_unwind* ]]; then
-    echo "std's panic machinery (formatting, backtraces: about 270 KB) is linked, because these"
-    echo "functions can reach a panic (f32::clamp's assert, an array index, an unwrap):"
+    echo "std's panic machinery (formatting, backtraces: about 290 KB) is linked. Either a"
+    echo "function can reach a panic (f32::clamp's assert, an array index, an unwrap, a call the"
+    echo "optimiser cannot prove unwind-free inside catch_unwind), listed here if it is quad's,"
+    echo "or a linked function's unwind table names Rust's personality routine (a float % calls"
+    echo "compiler-builtins' fmodf, which does):"
     arm-linux-gnueabihf-objdump -d -C "$BUILD/arm/minimal" | awk '
         /^[0-9a-f]+ <.*>:$/ { fn = $0; sub(/^[0-9a-f]+ </, "", fn); sub(/>:$/, "", fn) }
         /[ \t]blx?[ \t].*<(core::panicking::panic|core::panicking::panic_fmt|core::panicking::panic_bounds_check|core::option::unwrap_failed|core::option::expect_failed|core::result::unwrap_failed|core::slice::index::)/ {

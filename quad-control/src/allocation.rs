@@ -10,9 +10,9 @@ use num_traits::Float;
 use quad_dynamics::Allocation;
 
 use crate::mixer::{
-    ChannelCommand, ChannelLimits, MixError, MixOutput, MotorLimits, PITCH_SIGN, ROLL_SIGN,
-    YAW_SIGN, prioritize,
+    ChannelCommand, ChannelLimits, MixError, MixOutput, MotorLimits, SIGNS, YAW_SIGN, prioritize,
 };
+use crate::util::{clamp_ordered, map4};
 
 /// Largest wrench component looked at (N, N m); larger demands are scaled down first (they are
 /// far beyond any rotor, and the products with the inverse allocation stay finite).
@@ -64,18 +64,24 @@ impl InverseEntries {
     /// Reads the inverse allocation matrix; `None` unless it has the X structure of eq. 2.18
     /// with the motor signs of [`crate::mix_rpm`] and finite entries.
     fn of(allocation: &Allocation<f32>) -> Option<Self> {
-        let inv = allocation.inverse_matrix();
+        // Column by column (thrust, roll, pitch, yaw), each one entry per motor; read as arrays,
+        // not by indexing the matrix (no bounds-check panic path in firmware).
+        let [thrust, roll, pitch, yaw]: [[f32; 4]; 4] = allocation.inverse_matrix().into();
         let e = Self {
-            thrust: inv[(0, 0)],
-            tilt: inv[(0, 1)].abs(),
-            yaw: inv[(0, 3)].abs(),
+            thrust: thrust[0],
+            tilt: roll[0].abs(),
+            yaw: yaw[0].abs(),
         };
-        let ok = (0..4).all(|i| {
-            inv[(i, 0)] == e.thrust
-                && inv[(i, 1)] == ROLL_SIGN[i] * e.tilt
-                && inv[(i, 2)] == PITCH_SIGN[i] * e.tilt
-                && inv[(i, 3)] == YAW_SIGN[i] * e.yaw
-        }) && [e.thrust, e.tilt, e.yaw].iter().all(|v| v.is_finite());
+        let ok = thrust
+            .iter()
+            .zip(&roll)
+            .zip(&pitch)
+            .zip(&yaw)
+            .zip(&SIGNS)
+            .all(|((((&t, &r), &p), &y), &(rs, ps, ys))| {
+                t == e.thrust && r == rs * e.tilt && p == ps * e.tilt && y == ys * e.yaw
+            })
+            && [e.thrust, e.tilt, e.yaw].iter().all(|v| v.is_finite());
         ok.then_some(e)
     }
 }
@@ -145,13 +151,15 @@ impl PhysicalAllocator {
         // W = M^-1 [F, tau_r, tau_p, tau_y], column by column (the same products as
         // `Allocation::speed_squared_from_wrench`, without rebuilding M^-1 per call).
         let inv = &self.inverse;
-        let rp: [f32; 4] = core::array::from_fn(|i| {
-            ROLL_SIGN[i] * inv.tilt * roll + PITCH_SIGN[i] * inv.tilt * pitch
+        let rp = map4(SIGNS, |(r, p, _)| {
+            r * inv.tilt * roll + p * inv.tilt * pitch
         });
-        let yw: [f32; 4] = core::array::from_fn(|i| YAW_SIGN[i] * inv.yaw * yaw);
+        let yw = map4(YAW_SIGN, |y| y * inv.yaw * yaw);
         let t = inv.thrust * thrust;
         let squared = prioritize(t, &rp, &yw, self.squared);
-        let motors = squared.map(|w| w.sqrt().clamp(self.limits.min, self.limits.max));
+        let motors = map4(squared, |w| {
+            clamp_ordered(w.sqrt(), self.limits.min, self.limits.max)
+        });
         let w = a.wrench_from_speed_squared(&squared);
         let achieved = ChannelCommand {
             thrust: w.thrust_n,

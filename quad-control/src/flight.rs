@@ -23,7 +23,7 @@ use crate::local::{
     LocalConfig, LocalController, LocalError, LocalEstimate, LocalSetpoint, MIN_FLYING_COMMAND,
 };
 use crate::mixer::{ChannelCommand, ChannelLimits};
-use crate::util::{all_finite, clamp_f, min_f, wrap_pi};
+use crate::util::{all_finite, clamp_f, clamp_ordered, min_f, wrap_pi};
 
 /// Largest accepted gyro rate magnitude, rad/s (the AR.Drone's gyro reads +-2000 deg/s = 35 rad/s).
 const MAX_GYRO_RAD_S: f32 = 100.0;
@@ -920,7 +920,7 @@ impl FlightController {
             self.timer = 0.0;
             let w = self.local.hover_speed_rad_s() * self.config.failsafe_thrust_fraction.sqrt();
             let lim = self.local.motor_limits();
-            self.motor_speed = [w.clamp(lim.min, lim.max); 4];
+            self.motor_speed = [clamp_ordered(w, lim.min, lim.max); 4];
         }
         if self.mode == FlightMode::Failsafe {
             self.timer += self.config.nominal_dt_s;
@@ -1026,10 +1026,7 @@ impl FlightController {
                 // only flew at yaw 0, where the two agree; see docs/errata.md).
                 let [a_f, a_l] = horizontal_acceleration(pitch, roll, ax * g, ay * g);
                 let (sin_yaw, cos_yaw) = (self.yaw_rad + yaw_rate * dt).sin_cos();
-                let accel = [
-                    cos_yaw * a_f - sin_yaw * a_l,
-                    sin_yaw * a_f + cos_yaw * a_l,
-                ];
+                let accel = [cos_yaw * a_f - sin_yaw * a_l, sin_yaw * a_f + cos_yaw * a_l];
                 let dt_fix = if fix_age_s.is_finite() {
                     fix_age_s.min(1.0)
                 } else {
@@ -1101,7 +1098,10 @@ impl FlightController {
         let (roll, pitch) = if sp.position_m.is_some() {
             (self.tilt_reference.roll_rad, self.tilt_reference.pitch_rad)
         } else {
-            (sp.roll_rad.clamp(-lim, lim), sp.pitch_rad.clamp(-lim, lim))
+            (
+                clamp_ordered(sp.roll_rad, -lim, lim),
+                clamp_ordered(sp.pitch_rad, -lim, lim),
+            )
         };
         LocalSetpoint {
             height_m: self.height_reference_m,
@@ -1114,15 +1114,18 @@ impl FlightController {
     /// Moves the internal height reference toward `target` within the climb and descent rates.
     fn slew_height_reference(&mut self, target: f32, dt: f32) {
         let c = &self.config;
-        let d = (target - self.height_reference_m)
-            .clamp(-c.descent_rate_m_s * dt, c.climb_rate_m_s * dt);
+        let d = clamp_ordered(
+            target - self.height_reference_m,
+            -c.descent_rate_m_s * dt,
+            c.climb_rate_m_s * dt,
+        );
         self.height_reference_m += d;
     }
 
     fn run_modes(&mut self, sp: &SetPoints, dt: f32) -> Result<(), FlightError> {
         let c = self.config;
         let wants_flight = sp.height_m > 0.0;
-        let target = sp.height_m.clamp(c.height_min_m, c.height_max_m);
+        let target = clamp_ordered(sp.height_m, c.height_min_m, c.height_max_m);
         let local_err = FlightError::Local;
         match self.mode {
             FlightMode::MotorsOff => {

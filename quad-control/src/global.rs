@@ -10,7 +10,7 @@ use core::fmt;
 use num_traits::Float;
 
 use crate::pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidError, PidInput};
-use crate::util::all_finite;
+use crate::util::{all_finite, clamp_ordered};
 
 /// Configuration of the [`GlobalController`].
 ///
@@ -255,8 +255,8 @@ impl GlobalController {
         let a_f = c * ax + s * ay;
         let a_l = -s * ax + c * ay;
         let lim = self.max_tilt_rad;
-        let pitch = (a_f / g).atan().clamp(-lim, lim);
-        let roll = (-(a_l * pitch.cos()) / g).atan().clamp(-lim, lim);
+        let pitch = clamp_ordered((a_f / g).atan(), -lim, lim);
+        let roll = clamp_ordered((-(a_l * pitch.cos()) / g).atan(), -lim, lim);
 
         // What the clamped references give, back in the earth frame, for anti-windup.
         let a_f_ach = g * pitch.tan();

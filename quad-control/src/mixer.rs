@@ -11,7 +11,7 @@ use core::fmt;
 use num_traits::Float;
 
 use crate::pid::Limit;
-use crate::util::{all_finite, clamp_f, max_f, min_f};
+use crate::util::{all_finite, clamp_f, clamp_ordered, map4, max_f, min_f, zip4};
 
 /// Largest channel magnitude the mixers look at; larger demands are scaled down first (they are
 /// far outside every motor range, so the result is the same, and no sum can overflow).
@@ -25,6 +25,16 @@ pub(crate) const PITCH_SIGN: [f32; 4] = [-1.0, -1.0, 1.0, 1.0];
 /// Yaw signs: motors 0 and 2 spin clockwise seen from above, their drag reaction turns the body
 /// counter-clockwise (positive yaw, z up), eq. 2.18.
 pub(crate) const YAW_SIGN: [f32; 4] = [1.0, -1.0, 1.0, -1.0];
+/// `(ROLL_SIGN[i], PITCH_SIGN[i], YAW_SIGN[i])` per motor, for [`map4`].
+pub(crate) const SIGNS: [(f32, f32, f32); 4] = {
+    let mut s = [(0.0, 0.0, 0.0); 4];
+    let mut i = 0;
+    while i < 4 {
+        s[i] = (ROLL_SIGN[i], PITCH_SIGN[i], YAW_SIGN[i]);
+        i += 1;
+    }
+    s
+};
 
 /// Four channel commands: thrust (throttle), roll, pitch, yaw.
 ///
@@ -193,10 +203,8 @@ pub struct MixOutput {
 /// ```
 #[must_use]
 pub fn mix_rpm(c: &ChannelCommand) -> [f32; 4] {
-    core::array::from_fn(|i| {
-        c.thrust
-            + FRAC_1_SQRT_2 * (ROLL_SIGN[i] * c.roll + PITCH_SIGN[i] * c.pitch)
-            + YAW_SIGN[i] * c.yaw
+    map4(SIGNS, |(r, p, y)| {
+        c.thrust + FRAC_1_SQRT_2 * (r * c.roll + p * c.pitch) + y * c.yaw
     })
 }
 
@@ -290,10 +298,10 @@ impl RpmMixer {
     #[inline]
     pub(crate) fn mix_finite(&self, demand: &ChannelCommand) -> MixOutput {
         let d = demand.bounded();
-        let rp: [f32; 4] = core::array::from_fn(|i| {
-            FRAC_1_SQRT_2 * (ROLL_SIGN[i] * d.roll + PITCH_SIGN[i] * d.pitch)
+        let rp = map4(SIGNS, |(r, p, _)| {
+            FRAC_1_SQRT_2 * (r * d.roll + p * d.pitch)
         });
-        let yaw: [f32; 4] = core::array::from_fn(|i| YAW_SIGN[i] * d.yaw);
+        let yaw = map4(YAW_SIGN, |y| y * d.yaw);
         let motors = prioritize(d.thrust, &rp, &yaw, self.limits);
         let achieved = unmix_rpm(&motors);
         MixOutput {
@@ -334,7 +342,7 @@ pub(crate) fn prioritize(
     }
 
     // 2. Yaw. The common case: everything fits, no pair needs looking at.
-    let full: [f32; 4] = core::array::from_fn(|i| rp_s[i] + yaw[i]);
+    let full = map4(zip4(rp_s, *yaw), |(r, y)| r + y);
     let (full_min, full_max) = (min4(&full), max4(&full));
     let (a, a_min, a_max) = if full_max - full_min <= range {
         (full, full_min, full_max)
@@ -344,19 +352,19 @@ pub(crate) fn prioritize(
         let bound = 2.0 * range;
         let m = yaw.iter().fold(0.0f32, |m, x| max_f(m, x.abs()));
         let s = if m > bound { bound / m } else { 1.0 };
-        let yaw_b: [f32; 4] = core::array::from_fn(|i| yaw[i] * s);
+        let yaw_b = map4(*yaw, |y| y * s);
         let mut s_yaw = 1.0f32;
-        for i in 0..4 {
-            for j in 0..4 {
-                let slope = yaw_b[i] - yaw_b[j];
-                let base = rp_s[i] - rp_s[j];
+        for (&yaw_i, &rp_i) in yaw_b.iter().zip(&rp_s) {
+            for (&yaw_j, &rp_j) in yaw_b.iter().zip(&rp_s) {
+                let slope = yaw_i - yaw_j;
+                let base = rp_i - rp_j;
                 if slope > 0.0 && base + slope > range {
                     s_yaw = min_f(s_yaw, (range - base) / slope);
                 }
             }
         }
         let s_yaw = clamp_f(s_yaw, 0.0, 1.0);
-        let a: [f32; 4] = core::array::from_fn(|i| rp_s[i] + s_yaw * yaw_b[i]);
+        let a = map4(zip4(rp_s, yaw_b), |(r, y)| r + s_yaw * y);
         (a, min4(&a), max4(&a))
     };
 
@@ -364,11 +372,11 @@ pub(crate) fn prioritize(
     let lo = limits.min - a_min;
     let hi = limits.max - a_max;
     let t = if lo <= hi {
-        thrust.clamp(lo, hi)
+        clamp_ordered(thrust, lo, hi)
     } else {
         0.5 * (lo + hi)
     };
-    core::array::from_fn(|i| clamp_f(t + a[i], limits.min, limits.max))
+    map4(a, |x| clamp_f(t + x, limits.min, limits.max))
 }
 
 fn max4(v: &[f32; 4]) -> f32 {

@@ -10,7 +10,7 @@ use core::fmt;
 )]
 use num_traits::Float;
 
-use crate::util::{all_finite, bounded, clamp_f, max_f, min_f, wrap_pi};
+use crate::util::{all_finite, bounded, clamp_f, clamp_ordered, max_f, min_f, wrap_pi};
 
 /// Where the derivative term comes from.
 ///
@@ -357,8 +357,11 @@ impl Pid {
     /// The output returned by the last [`Pid::update`] (0 before the first).
     #[must_use]
     pub fn output(&self) -> f32 {
-        self.unlimited
-            .clamp(self.config.output_min, self.config.output_max)
+        clamp_ordered(
+            self.unlimited,
+            self.config.output_min,
+            self.config.output_max,
+        )
     }
 
     /// How the last output was limited (own limits, or the mixer's report).
@@ -445,7 +448,7 @@ impl Pid {
         let mut next = if self.simple {
             self.compute(input, |x| x, true)
         } else {
-            self.compute(input, |x| x, false)
+            self.compute_general(*input)
         };
         if !next.unlimited.is_finite() {
             next = self.compute_bounded(*input);
@@ -457,6 +460,15 @@ impl Pid {
         self.achieved = next.output;
         self.initialized = true;
         next.output
+    }
+
+    /// The control law for a configuration that is not [`is_simple`], out of line: the thesis'
+    /// channels are all simple, so only their path is inlined into every caller (the general
+    /// one would double each PID's inlined code).
+    #[inline(never)]
+    fn compute_general(&self, input: PidInput) -> Step {
+        // By value, as in `compute_bounded`: the simple path keeps its input in registers.
+        self.compute(&input, |x| x, false)
     }
 
     /// The overflow fallback of [`Pid::update_checked`], out of line so that the fast path
@@ -570,7 +582,7 @@ impl Pid {
             return Err(PidError::NonFiniteInput);
         }
         let c = self.config;
-        let output = output.clamp(c.output_min, c.output_max);
+        let output = clamp_ordered(output, c.output_min, c.output_max);
         let e = self.error(input);
         let mut fresh = *self;
         fresh.initialized = false;
@@ -582,7 +594,7 @@ impl Pid {
         self.derivative = d;
         self.previous = self.history(input, e);
         self.unlimited = unlimited;
-        self.achieved = unlimited.clamp(c.output_min, c.output_max);
+        self.achieved = clamp_ordered(unlimited, c.output_min, c.output_max);
         self.initialized = true;
         Ok(())
     }

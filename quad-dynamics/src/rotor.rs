@@ -142,7 +142,7 @@ impl<T: RealField + Copy> Wrench<T> {
 
     /// From the vector `[F, tau_r, tau_p, tau_y]`.
     pub fn from_vector(v: &Vector4<T>) -> Self {
-        Self::new(v[0], v[1], v[2], v[3])
+        Self::new(v.x, v.y, v.z, v.w)
     }
 
     /// True when every component is finite.
@@ -279,17 +279,13 @@ impl<T: RealField + Copy> Allocation<T> {
         let b = self.thrust_coefficient;
         let d = self.drag_coefficient;
         let k = self.lever();
-        let mut m = Matrix4::zeros();
-        for motor in Motor::ALL {
-            let j = motor.index();
+        // Column j is motor j (built from arrays, not by indexing: no bounds-check panic path
+        // in firmware).
+        Matrix4::from(per_motor(|motor| {
             let (sx, sy) = motor.position_signs();
-            m[(0, j)] = b;
             // Torque of thrust b W e_z at r = (x, y, 0): r x F = (y F, -x F, 0).
-            m[(1, j)] = k * sign(sy);
-            m[(2, j)] = -k * sign(sx);
-            m[(3, j)] = d * sign(motor.yaw_sign());
-        }
-        m
+            [b, k * sign(sy), -k * sign(sx), d * sign(motor.yaw_sign())]
+        }))
     }
 
     /// The exact inverse `M^-1` (closed form, see the type's doc).
@@ -310,16 +306,13 @@ impl<T: RealField + Copy> Allocation<T> {
         let inv_b = T::one() / (four * self.thrust_coefficient);
         let inv_k = T::one() / (four * self.lever());
         let inv_d = T::one() / (four * self.drag_coefficient);
-        let mut inv = Matrix4::zeros();
-        for motor in Motor::ALL {
-            let j = motor.index();
-            let (sx, sy) = motor.position_signs();
-            inv[(j, 0)] = inv_b;
-            inv[(j, 1)] = inv_k * sign(sy);
-            inv[(j, 2)] = -inv_k * sign(sx);
-            inv[(j, 3)] = inv_d * sign(motor.yaw_sign());
-        }
-        inv
+        // Row j is motor j; the matrix is built column by column (column-major arrays).
+        Matrix4::from([
+            per_motor(|_| inv_b),
+            per_motor(|motor| inv_k * sign(motor.position_signs().1)),
+            per_motor(|motor| -inv_k * sign(motor.position_signs().0)),
+            per_motor(|motor| inv_d * sign(motor.yaw_sign())),
+        ])
     }
 
     /// Thrust and torques (2.18) from rotor speeds squared `Omega_i^2` (rad^2/s^2), motors
@@ -335,7 +328,7 @@ impl<T: RealField + Copy> Allocation<T> {
     /// assert_relative_eq!(w.torque_n_m.x, 2.0, epsilon = 1e-15);
     /// ```
     pub fn wrench_from_speed_squared(&self, speed_squared: &[T; 4]) -> Wrench<T> {
-        let v = self.matrix() * Vector4::from_column_slice(speed_squared);
+        let v = self.matrix() * Vector4::from(*speed_squared);
         Wrench::from_vector(&v)
     }
 
@@ -372,7 +365,7 @@ impl<T: RealField + Copy> Allocation<T> {
     /// ```
     pub fn speed_squared_from_wrench(&self, wrench: &Wrench<T>) -> [T; 4] {
         let v = self.inverse_matrix() * wrench.to_vector();
-        [v[0], v[1], v[2], v[3]]
+        [v.x, v.y, v.z, v.w]
     }
 
     /// Rotor speeds (rad/s) for a wrench: `sqrt(max(0, W_i))` of
@@ -401,6 +394,13 @@ impl<T: RealField + Copy> Allocation<T> {
         });
         (speed, clipped)
     }
+}
+
+/// `[f(FrontLeft), f(FrontRight), f(RearRight), f(RearLeft)]`: one value per motor in index
+/// order.
+fn per_motor<U>(f: impl Fn(Motor) -> U) -> [U; 4] {
+    let [m0, m1, m2, m3] = Motor::ALL;
+    [f(m0), f(m1), f(m2), f(m3)]
 }
 
 fn sign<T: RealField + Copy>(s: i8) -> T {

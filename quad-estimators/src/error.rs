@@ -88,6 +88,9 @@ pub(crate) fn check_input(u: f32) -> Result<(), EstimatorError> {
 }
 
 /// `Ok(())` if the parameter is finite and > 0.
+// Out of line: a filter constructor checks several parameters, and an inlined copy of the
+// error construction at each would grow every firmware build for no speed that matters.
+#[inline(never)]
 pub(crate) fn check_positive(x: f32, name: &'static str) -> Result<(), EstimatorError> {
     if x.is_finite() && x > 0.0 {
         Ok(())
@@ -97,6 +100,9 @@ pub(crate) fn check_positive(x: f32, name: &'static str) -> Result<(), Estimator
 }
 
 /// `Ok(())` if the parameter is finite and >= 0.
+// Out of line: a filter constructor checks several parameters, and an inlined copy of the
+// error construction at each would grow every firmware build for no speed that matters.
+#[inline(never)]
 pub(crate) fn check_non_negative(x: f32, name: &'static str) -> Result<(), EstimatorError> {
     if x.is_finite() && x >= 0.0 {
         Ok(())

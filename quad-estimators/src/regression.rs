@@ -147,17 +147,22 @@ impl<const N: usize> RegressionDerivative<N> {
     }
 
     fn push(&mut self, y: f32) {
+        // `head < N` always (it only ever advances modulo N); `get_mut` instead of indexing
+        // keeps the step free of a bounds-check panic path (firmware links no panic code).
+        let Some(slot) = self.buf.get_mut(self.head) else {
+            return;
+        };
         if self.count < N {
             self.sum_xy += self.count as f32 * y;
             self.sum_y += y;
             self.count += 1;
         } else {
-            let old = self.buf[self.head];
+            let old = *slot;
             // Shifting every x down by one: Σ x y loses Σ y of the kept samples.
             self.sum_xy = self.sum_xy - (self.sum_y - old) + (N - 1) as f32 * y;
             self.sum_y = self.sum_y - old + y;
         }
-        self.buf[self.head] = y;
+        *slot = y;
         self.head = (self.head + 1) % N;
         self.fresh_xy += self.fresh_n as f32 * y;
         self.fresh_y += y;

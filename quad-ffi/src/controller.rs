@@ -18,7 +18,23 @@ use crate::types::{
 /// Runs `f` behind the panic boundary: a panic becomes [`QuadStatus::Internal`] instead of
 /// unwinding into C.
 pub(crate) fn boundary(f: impl FnOnce() -> QuadStatus) -> QuadStatus {
-    catch_unwind(AssertUnwindSafe(f)).unwrap_or(QuadStatus::Internal)
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(status) => status,
+        Err(payload) => {
+            forget_payload(payload);
+            QuadStatus::Internal
+        }
+    }
+}
+
+/// Disposes of a caught panic's payload without running its destructor: a destructor that
+/// panicked in turn would unwind into C (and a drop through the payload's vtable is a call the
+/// optimiser cannot prove unwind-free, which keeps std's panic machinery, about 290 KB, linked
+/// into the firmware even though no panic is reachable). Leaks the payload's few bytes, once per
+/// caught panic (a bug in quad, which `.ci/ffi.sh` checks cannot be reached).
+#[cold]
+fn forget_payload(payload: Box<dyn core::any::Any + Send>) {
+    core::mem::forget(payload);
 }
 
 /// The controller: opaque to C. Create with `quad_controller_new`, free with
@@ -279,12 +295,18 @@ unsafe fn step_raw(
     let snapshot = *c;
     let (status, output) = match catch_unwind(AssertUnwindSafe(|| c.step(input.as_ref()))) {
         Ok(r) => r,
-        Err(_) => {
+        Err(payload) => {
+            forget_payload(payload);
             // A bug in quad: restore the state of before the call, then count the sample as
             // rejected (held command, failsafe).
             *c = snapshot;
-            let held = catch_unwind(AssertUnwindSafe(|| c.reject()))
-                .unwrap_or_else(|_| QuadOutput::of(&snapshot.fc.output()));
+            let held = match catch_unwind(AssertUnwindSafe(|| c.reject())) {
+                Ok(held) => held,
+                Err(payload) => {
+                    forget_payload(payload);
+                    QuadOutput::of(&snapshot.fc.output())
+                }
+            };
             (QuadStatus::Internal, held)
         }
     };

@@ -48,6 +48,7 @@ pub trait AngleEstimator {
 }
 
 impl AngleEstimator for HighPassGyroIntegrator {
+    #[inline]
     fn update_angle(
         &mut self,
         rate_rad_s: f32,
@@ -57,9 +58,11 @@ impl AngleEstimator for HighPassGyroIntegrator {
         crate::error::check_meas(accel_angle_rad)?;
         self.update(rate_rad_s, dt_s)
     }
+    #[inline]
     fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
         self.update(rate_rad_s, dt_s)
     }
+    #[inline]
     fn angle_rad(&self) -> f32 {
         HighPassGyroIntegrator::angle_rad(self)
     }
@@ -69,6 +72,7 @@ impl AngleEstimator for HighPassGyroIntegrator {
 }
 
 impl AngleEstimator for ComplementaryFilter {
+    #[inline]
     fn update_angle(
         &mut self,
         rate_rad_s: f32,
@@ -77,9 +81,11 @@ impl AngleEstimator for ComplementaryFilter {
     ) -> Result<f32, EstimatorError> {
         self.update(rate_rad_s, accel_angle_rad, dt_s)
     }
+    #[inline]
     fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
         self.predict(rate_rad_s, dt_s)
     }
+    #[inline]
     fn angle_rad(&self) -> f32 {
         ComplementaryFilter::angle_rad(self)
     }
@@ -89,6 +95,7 @@ impl AngleEstimator for ComplementaryFilter {
 }
 
 impl AngleEstimator for AlphaComplementaryFilter {
+    #[inline]
     fn update_angle(
         &mut self,
         rate_rad_s: f32,
@@ -97,9 +104,11 @@ impl AngleEstimator for AlphaComplementaryFilter {
     ) -> Result<f32, EstimatorError> {
         self.update(rate_rad_s, accel_angle_rad, dt_s)
     }
+    #[inline]
     fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
         self.predict(rate_rad_s, dt_s)
     }
+    #[inline]
     fn angle_rad(&self) -> f32 {
         AlphaComplementaryFilter::angle_rad(self)
     }
@@ -109,6 +118,7 @@ impl AngleEstimator for AlphaComplementaryFilter {
 }
 
 impl AngleEstimator for AngleBiasKalman {
+    #[inline]
     fn update_angle(
         &mut self,
         rate_rad_s: f32,
@@ -117,9 +127,11 @@ impl AngleEstimator for AngleBiasKalman {
     ) -> Result<f32, EstimatorError> {
         self.update(rate_rad_s, accel_angle_rad, dt_s)
     }
+    #[inline]
     fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
         self.predict(rate_rad_s, dt_s)
     }
+    #[inline]
     fn angle_rad(&self) -> f32 {
         AngleBiasKalman::angle_rad(self)
     }
@@ -129,6 +141,7 @@ impl AngleEstimator for AngleBiasKalman {
 }
 
 impl AngleEstimator for ArDroneKalman {
+    #[inline]
     fn update_angle(
         &mut self,
         rate_rad_s: f32,
@@ -137,9 +150,11 @@ impl AngleEstimator for ArDroneKalman {
     ) -> Result<f32, EstimatorError> {
         self.update(rate_rad_s, accel_angle_rad, dt_s)
     }
+    #[inline]
     fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
         self.predict(rate_rad_s, dt_s)
     }
+    #[inline]
     fn angle_rad(&self) -> f32 {
         ArDroneKalman::angle_rad(self)
     }

@@ -1,8 +1,6 @@
 //! Gyro integration through a first-order high-pass (thesis 4.7 to 4.9; section 4.2.2).
 
-use crate::error::{
-    EstimatorError, check_dt, check_input, check_meas, check_positive, check_result,
-};
+use crate::error::{EstimatorError, check_dt, check_input, check_meas, check_positive};
 use crate::first_order::{Cached, FirstOrder};
 
 /// Angle from the gyro rate through a high-pass and an integrator (figure 4.2):
@@ -107,17 +105,26 @@ impl HighPassGyroIntegrator {
     /// # Errors
     /// [`EstimatorError::NonFiniteInput`], [`EstimatorError::InvalidTimeStep`],
     /// [`EstimatorError::NonFiniteResult`]; the state is then unchanged.
+    #[inline]
     pub fn update(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
-        check_input(rate_rad_s)?;
-        check_dt(dt_s)?;
-        let c = if dt_s == self.cached.period_s {
+        // The checks cost two compares on the hot path, with the documented errors unchanged:
+        // a `dt_s` equal to the fixed period (> 0, finite) needs no other check, and a
+        // non-finite rate makes the angle non-finite (`tau b > 0` multiplies it; the state is
+        // finite), so one finiteness check of the result covers the rate as well, the cold
+        // path then telling which error it was (the rate's first, as the checks' order was).
+        let c = if dt_s == self.cached.period_s && dt_s > 0.0 {
             self.cached.coeffs
         } else {
+            if let Err(e) = check_dt(dt_s) {
+                return Err(input_error(rate_rad_s).unwrap_or(e));
+            }
             FirstOrder::new(self.tau, dt_s)
         };
         let gp = self.rate_prev.unwrap_or(rate_rad_s);
         let angle = c.a * self.angle + self.tau * c.b * (rate_rad_s + gp);
-        check_result(&[angle])?;
+        if !angle.is_finite() {
+            return Err(input_error(rate_rad_s).unwrap_or(EstimatorError::NonFiniteResult));
+        }
         self.angle = angle;
         self.rate_prev = Some(rate_rad_s);
         Ok(angle)
@@ -127,7 +134,15 @@ impl HighPassGyroIntegrator {
     ///
     /// # Errors
     /// As `update`; [`EstimatorError::InvalidTimeStep`] without a fixed period.
+    #[inline]
     pub fn step(&mut self, rate_rad_s: f32) -> Result<f32, EstimatorError> {
         self.update(rate_rad_s, self.cached.period_s)
     }
+}
+
+/// The input error for a non-finite rate (out of line: only the rare error path needs it).
+#[cold]
+#[inline(never)]
+fn input_error(rate_rad_s: f32) -> Option<EstimatorError> {
+    check_input(rate_rad_s).err()
 }

@@ -266,3 +266,37 @@ fn dropped_run_of_samples_is_handled() {
     let e = p.update(3.0, 0.0, 5.0).unwrap();
     assert!((e.position_m - 3.0).abs() < 0.01, "{e:?}");
 }
+
+/// The high-pass integrator checks its rate only through the result on its hot path: the
+/// errors must still be the documented ones, rate first, on the fixed period and off it, and
+/// the state unchanged after each.
+#[test]
+fn high_pass_errors_keep_their_order() {
+    use EstimatorError::*;
+    let mut f = HighPassGyroIntegrator::with_sample_period(0.5, 0.005).unwrap();
+    f.step(0.1).unwrap();
+    let before = f;
+    for rate in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        assert_eq!(f.step(rate), Err(NonFiniteInput));
+        assert_eq!(f.update(rate, 0.005), Err(NonFiniteInput));
+        assert_eq!(f.update(rate, 0.01), Err(NonFiniteInput));
+        // A bad rate is named before a bad dt, as the checks' order always was.
+        assert_eq!(f.update(rate, -1.0), Err(NonFiniteInput));
+        assert_eq!(f.update(rate, f32::NAN), Err(NonFiniteInput));
+        assert_eq!(f, before);
+    }
+    for dt in [0.0, -0.005, f32::NAN, f32::INFINITY, -f32::INFINITY] {
+        assert_eq!(f.update(0.1, dt), Err(InvalidTimeStep));
+        assert_eq!(f, before);
+    }
+    // Overflow of finite inputs: `g_k + g_{k-1}` = 2 f32::MAX is infinite, a result error.
+    let mut big = HighPassGyroIntegrator::with_sample_period(0.5, 0.005).unwrap();
+    let before = big;
+    assert_eq!(big.step(f32::MAX), Err(NonFiniteResult));
+    assert_eq!(big.update(f32::MAX, 0.01), Err(NonFiniteResult));
+    assert_eq!(big, before);
+    // Without a fixed period `step` is refused.
+    let mut none = HighPassGyroIntegrator::new(0.5).unwrap();
+    assert_eq!(none.step(0.1), Err(InvalidTimeStep));
+    assert_eq!(none.step(f32::NAN), Err(NonFiniteInput));
+}

@@ -71,97 +71,39 @@ impl AngleEstimator for HighPassGyroIntegrator {
     }
 }
 
-impl AngleEstimator for ComplementaryFilter {
-    #[inline]
-    fn update_angle(
-        &mut self,
-        rate_rad_s: f32,
-        accel_angle_rad: f32,
-        dt_s: f32,
-    ) -> Result<f32, EstimatorError> {
-        self.update(rate_rad_s, accel_angle_rad, dt_s)
-    }
-    #[inline]
-    fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
-        self.predict(rate_rad_s, dt_s)
-    }
-    #[inline]
-    fn angle_rad(&self) -> f32 {
-        ComplementaryFilter::angle_rad(self)
-    }
-    fn reset_angle(&mut self, angle_rad: f32) -> Result<(), EstimatorError> {
-        self.reset(angle_rad)
-    }
+/// `AngleEstimator` for a filter whose inherent `update`, `predict` and `angle_rad` have the
+/// trait's meaning, and whose `$reset` sets the angle (keeping any bias estimate).
+macro_rules! forward_angle_estimator {
+    ($ty:ty, $reset:ident) => {
+        impl AngleEstimator for $ty {
+            #[inline]
+            fn update_angle(
+                &mut self,
+                rate_rad_s: f32,
+                accel_angle_rad: f32,
+                dt_s: f32,
+            ) -> Result<f32, EstimatorError> {
+                self.update(rate_rad_s, accel_angle_rad, dt_s)
+            }
+            #[inline]
+            fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
+                self.predict(rate_rad_s, dt_s)
+            }
+            #[inline]
+            fn angle_rad(&self) -> f32 {
+                <$ty>::angle_rad(self)
+            }
+            fn reset_angle(&mut self, angle_rad: f32) -> Result<(), EstimatorError> {
+                self.$reset(angle_rad)
+            }
+        }
+    };
 }
 
-impl AngleEstimator for AlphaComplementaryFilter {
-    #[inline]
-    fn update_angle(
-        &mut self,
-        rate_rad_s: f32,
-        accel_angle_rad: f32,
-        dt_s: f32,
-    ) -> Result<f32, EstimatorError> {
-        self.update(rate_rad_s, accel_angle_rad, dt_s)
-    }
-    #[inline]
-    fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
-        self.predict(rate_rad_s, dt_s)
-    }
-    #[inline]
-    fn angle_rad(&self) -> f32 {
-        AlphaComplementaryFilter::angle_rad(self)
-    }
-    fn reset_angle(&mut self, angle_rad: f32) -> Result<(), EstimatorError> {
-        self.reset(angle_rad)
-    }
-}
-
-impl AngleEstimator for AngleBiasKalman {
-    #[inline]
-    fn update_angle(
-        &mut self,
-        rate_rad_s: f32,
-        accel_angle_rad: f32,
-        dt_s: f32,
-    ) -> Result<f32, EstimatorError> {
-        self.update(rate_rad_s, accel_angle_rad, dt_s)
-    }
-    #[inline]
-    fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
-        self.predict(rate_rad_s, dt_s)
-    }
-    #[inline]
-    fn angle_rad(&self) -> f32 {
-        AngleBiasKalman::angle_rad(self)
-    }
-    fn reset_angle(&mut self, angle_rad: f32) -> Result<(), EstimatorError> {
-        self.set_angle(angle_rad)
-    }
-}
-
-impl AngleEstimator for ArDroneKalman {
-    #[inline]
-    fn update_angle(
-        &mut self,
-        rate_rad_s: f32,
-        accel_angle_rad: f32,
-        dt_s: f32,
-    ) -> Result<f32, EstimatorError> {
-        self.update(rate_rad_s, accel_angle_rad, dt_s)
-    }
-    #[inline]
-    fn predict_angle(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
-        self.predict(rate_rad_s, dt_s)
-    }
-    #[inline]
-    fn angle_rad(&self) -> f32 {
-        ArDroneKalman::angle_rad(self)
-    }
-    fn reset_angle(&mut self, angle_rad: f32) -> Result<(), EstimatorError> {
-        self.set_angle(angle_rad)
-    }
-}
+forward_angle_estimator!(ComplementaryFilter, reset);
+forward_angle_estimator!(AlphaComplementaryFilter, reset);
+forward_angle_estimator!(AngleBiasKalman, set_angle);
+forward_angle_estimator!(ArDroneKalman, set_angle);
 
 /// Any of the local angle filters, chosen at run time (the thesis compares them in section
 /// 5.3 and flies the high-pass integrator). `Copy`; its size is that of the largest variant

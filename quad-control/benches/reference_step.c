@@ -12,11 +12,17 @@
  * It still leaves out what only configurability costs in Rust: the run-time choice of
  * estimator, derivative mode, derivative low-pass, anti-windup strategy and mixing (here fixed
  * at compile time), the overflow-safe fallback of the PID, and the bounding of mixer demands.
+ * It has the Rust step's economies too (a careful C programmer's): the sines and cosines of
+ * the attitude computed once per sample (for this sample's tilt compensation and the next
+ * one's Euler rates), clamps written in the compare order of the SSE min/max instructions, and
+ * the mixer's pairwise yaw search only when roll, pitch and yaw do not fit as they are.
  *
  *   cc -O2 -std=c99 -Wall -Wextra -Wpedantic -o step benches/reference_step.c -lm && ./step
  *   valgrind --tool=callgrind --callgrind-out-file=/dev/null ./step 10000
  *   valgrind --tool=callgrind --callgrind-out-file=/dev/null ./step 20000
- *   (instructions per step = difference / 10000) */
+ *   (instructions per step = difference / 10000; ./step N prints its wall time per step.)
+ * `benches/count_instructions.sh` counts this and the Rust step with gcc -O2, -O3 and -Os, on
+ * x86-64 (callgrind) and ARMv7 Thumb-2 (qemu-arm, one instruction per translation block). */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdio.h>
@@ -34,7 +40,9 @@ static float wrapf(float x) {
   else if (x <= -PI) x += TAU;
   return x;
 }
-static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+/* NaN-free inputs; this compare order compiles to maxss/minss (the branchy `x < lo ? lo : ...`
+ * costs about 3 instructions more per clamp with gcc -O2). */
+static float clampf(float x, float lo, float hi) { x = lo > x ? lo : x; return hi < x ? hi : x; }
 /* Plain compares, as the Rust step's max_f/min_f (libm's fmaxf/fminf are calls that handle NaN,
  * which cannot occur here). */
 static float maxf(float a, float b) { return a > b ? a : b; }
@@ -60,6 +68,7 @@ static float pid_update(const pid_cfg *c, pid_st *s, float sp, float m, float ra
 typedef struct {
   pid_cfg cfg[4]; pid_st st[4];
   float hp_a, hp_b, tau, roll, pitch, g_prev[2]; int hp_init;
+  float sphi, cphi, sth, cth; /* sines and cosines of roll and pitch, kept with them */
   float yaw, h, vz, hbuf[3]; int hn, hhead;
   float href, hover, tiltcos, wmin, wmax, cmin, cmax, smin, kcount;
   float motor[4];
@@ -88,11 +97,15 @@ static void mix(ctl *c, float t, float r, float p, float y, float out[4], float 
   for (int i = 0; i < 4; i++) { rp[i] = 0.70710678f * (RS[i] * r + PS[i] * p); yw[i] = YS[i] * y;
     mx = maxf(mx, rp[i]); mn = minf(mn, rp[i]); }
   if (mx - mn > range) { float k = range / (mx - mn); for (int i = 0; i < 4; i++) rp[i] *= k; }
-  float sy = 1.0f;
-  for (int i = 0; i < 4; i++) for (int j = 0; j < 4; j++) { float sl = yw[i] - yw[j], b = rp[i] - rp[j];
-    if (sl > 0 && b + sl > range) sy = minf(sy, (range - b) / sl); }
-  sy = clampf(sy, 0, 1); mx = -1e30f; mn = 1e30f;
-  for (int i = 0; i < 4; i++) { a[i] = rp[i] + sy * yw[i]; mx = maxf(mx, a[i]); mn = minf(mn, a[i]); }
+  mx = -1e30f; mn = 1e30f;
+  for (int i = 0; i < 4; i++) { a[i] = rp[i] + yw[i]; mx = maxf(mx, a[i]); mn = minf(mn, a[i]); }
+  if (mx - mn > range) { /* yaw does not fit: the largest share of it that does */
+    float sy = 1.0f;
+    for (int i = 0; i < 4; i++) for (int j = 0; j < 4; j++) { float sl = yw[i] - yw[j], b = rp[i] - rp[j];
+      if (sl > 0 && b + sl > range) sy = minf(sy, (range - b) / sl); }
+    sy = clampf(sy, 0, 1); mx = -1e30f; mn = 1e30f;
+    for (int i = 0; i < 4; i++) { a[i] = rp[i] + sy * yw[i]; mx = maxf(mx, a[i]); mn = minf(mn, a[i]); }
+  }
   float lo = c->wmin - mn, hi = c->wmax - mx, tt = lo <= hi ? clampf(t, lo, hi) : 0.5f * (lo + hi);
   for (int i = 0; i < 4; i++) out[i] = clampf(tt + a[i], c->wmin, c->wmax);
   ach[0] = 0.25f * (out[0] + out[1] + out[2] + out[3]);
@@ -112,12 +125,16 @@ static void fill_output(const ctl *c, const float g[3], output *o) {
   o->fix_age = c->fix_age; o->fix_rejected = 0; o->rejected = c->rejected;
 }
 
-static int step(ctl *c, const float g[3], const float acc[3], float h, int newh, float dt,
+/* Not inlined into main (and not cloned with main's constants): the driver calls the step from
+ * another translation unit with samples and set points the compiler cannot know, as the Rust
+ * driver `examples/step_count.rs` hides them behind `black_box`. Inlined, gcc folds the
+ * harness's constant dt and set points into the step (about 80 instructions fewer at -O2). */
+__attribute__((noinline, noclone)) static int step(ctl *c, const float g[3], const float acc[3], float h, int newh, float dt,
                 float sp_h, float sp_r, float sp_p, float sp_y, output *o) {
   if (!(dt >= 1e-4f && dt <= 0.1f)) { c->rejected++; return -1; }
   for (int i = 0; i < 3; i++) if (!(fabsf(g[i]) <= 100) || !(fabsf(acc[i]) <= 100)) { c->rejected++; return -1; }
   if (!(fabsf(h) <= 100) || !isfinite(sp_h + sp_r + sp_p + sp_y)) { c->rejected++; return -1; }
-  float sphi = sinf(c->roll), cphi = cosf(c->roll), sth = sinf(c->pitch), cth = cosf(c->pitch);
+  float sphi = c->sphi, cphi = c->cphi, sth = c->sth, cth = c->cth;
   float rr = g[0], pr = g[1], yr = g[2];
   if (fabsf(cth) > 0.1f) { /* gimbal guard, as the Rust step */
     float tth = sth / cth;
@@ -130,6 +147,8 @@ static int step(ctl *c, const float g[3], const float acc[3], float h, int newh,
     if (!isfinite(next[k])) { c->rejected++; return -1; } }
   for (int k = 0; k < 2; k++) { *ang[k] = next[k]; c->g_prev[k] = rates[k]; }
   c->hp_init = 1;
+  /* Once per sample: this sample's tilt compensation and the next one's Euler rates. */
+  c->sphi = sinf(c->roll); c->cphi = cosf(c->roll); c->sth = sinf(c->pitch); c->cth = cosf(c->pitch);
   c->yaw = wrapf(c->yaw + yr * dt);
   c->fix_age += dt;
   if (newh) { c->hbuf[c->hhead] = h; c->hhead = (c->hhead + 1) % 3; if (c->hn < 3) c->hn++;
@@ -148,7 +167,7 @@ static int step(ctl *c, const float g[3], const float acc[3], float h, int newh,
   u[1] = pid_update(&c->cfg[1], &c->st[1], sp_r, c->roll, g[0], 0, dt);
   u[2] = pid_update(&c->cfg[2], &c->st[2], sp_p, c->pitch, g[1], 0, dt);
   u[3] = pid_update(&c->cfg[3], &c->st[3], sp_y, c->yaw, g[2], 0, dt);
-  float vs = maxf(cosf(c->roll) * cosf(c->pitch), c->tiltcos), k = 1.0f / sqrtf(vs);
+  float vs = maxf(c->cphi * c->cth, c->tiltcos), k = 1.0f / sqrtf(vs);
   float ach[4];
   float dem[4] = {u[0] * k, u[1], u[2], u[3]};
   mix(c, dem[0], dem[1], dem[2], dem[3], c->motor, ach);
@@ -167,6 +186,7 @@ int main(int argc, char **argv) {
   pid_cfg y = {767, 307, 345, 0.6f, 270, 0.05f, -1347, 1347, 1};
   c.cfg[0] = h; c.cfg[1] = r; c.cfg[2] = r; c.cfg[3] = y;
   c.tau = 2.0f; c.hp_a = (4.0f - 0.005f) / (4.0f + 0.005f); c.hp_b = 0.005f / (4.0f + 0.005f);
+  c.cphi = 1.0f; c.cth = 1.0f;
   c.href = 1.0f; c.h = 1.0f; c.hover = W; c.tiltcos = cosf(0.6f); c.wmin = 1566.6f; c.wmax = 4261;
   c.cmin = 56; c.cmax = 511; c.smin = 1416.5f; c.kcount = 455.0f / (4261.0f - 1416.5f);
   c.tilt_sp = 0.20943951f; c.hmin = 0.4f; c.hmax = 6.0f; c.cutoff = 0.3f; c.mode = FLYING;

@@ -52,9 +52,10 @@ fn main() {
     }
     let mut sum = 0u32;
     for k in 0..n as usize {
-        if let Ok(out) = fc.step(black_box(&samples[k % 64]), black_box(&sp), None) {
+        // The output is read where the step wrote it (as the C reference reads its `out`).
+        if let Ok(out) = &fc.step(black_box(&samples[k % 64]), black_box(&sp), None) {
             sum = sum.wrapping_add(u32::from(out.motor_pwm[0]));
-            black_box(&out);
+            black_box(out);
         }
     }
     println!("{name}: {:?} sum {sum}", fc.mode());

@@ -134,8 +134,10 @@ impl PhysicalAllocator {
         Ok(self.allocate_finite(demand))
     }
 
-    /// [`PhysicalAllocator::allocate`] for a demand the caller knows to be finite.
-    #[inline]
+    /// [`PhysicalAllocator::allocate`] for a demand the caller knows to be finite. A call (not
+    /// inlined): the rotor-speed mixer is the common configuration, and the step inlines only
+    /// that one.
+    #[inline(never)]
     pub(crate) fn allocate_finite(&self, demand: &ChannelCommand) -> MixOutput {
         let m = demand.roll.abs().max(demand.pitch.abs());
         let s = if m > WRENCH_BOUND {

@@ -439,8 +439,6 @@ struct Settings {
     max_tilt_setpoint_rad: f32,
     height_min_m: f32,
     height_max_m: f32,
-    motor_map: MotorMap<f32>,
-    spin_up_command: f32,
     takeoff_ramp_s: f32,
     climb_rate_m_s: f32,
     descent_rate_m_s: f32,
@@ -450,8 +448,11 @@ struct Settings {
     failsafe_descent_s: f32,
     fix_timeout_s: f32,
     gravity_m_s2: f32,
-    /// The motor map as `counts = command_min + (speed - speed_at_min) * counts_per_rad_s`,
-    /// derived once from [`MotorMap`] (whose checked functions validate on every call).
+    /// The motor map as `counts = command_min + (speed - speed_at_min) * counts_per_rad_s`
+    /// within `command_min..=command_max`, derived once from [`MotorMap`] (whose checked
+    /// functions validate on every call).
+    command_min: f32,
+    command_max: f32,
     speed_at_min_rad_s: f32,
     counts_per_rad_s: f32,
     /// Motor speed of `spin_up_command`, rad/s.
@@ -459,16 +460,28 @@ struct Settings {
 }
 
 impl Settings {
-    fn of(c: &FlightConfig) -> Self {
-        Self {
+    /// The settings of a validated configuration, with the motor map's linear coefficients
+    /// derived.
+    fn new(c: &FlightConfig) -> Result<Self, FlightError> {
+        let m = c.motor_map;
+        let bad = |_| FlightError::InvalidConfig { field: "motor_map" };
+        let lo = m
+            .motor_speed_rad_s_from_command(m.command_min)
+            .map_err(bad)?;
+        let hi = m
+            .motor_speed_rad_s_from_command(m.command_max)
+            .map_err(bad)?;
+        let spin_up_speed_rad_s = m
+            .saturating_motor_speed_rad_s_from_command(c.spin_up_command)
+            .map_err(bad)?
+            .0;
+        Ok(Self {
             nominal_dt_s: c.nominal_dt_s,
             dt_min_s: c.dt_min_s,
             dt_max_s: c.dt_max_s,
             max_tilt_setpoint_rad: c.max_tilt_setpoint_rad,
             height_min_m: c.height_min_m,
             height_max_m: c.height_max_m,
-            motor_map: c.motor_map,
-            spin_up_command: c.spin_up_command,
             takeoff_ramp_s: c.takeoff_ramp_s,
             climb_rate_m_s: c.climb_rate_m_s,
             descent_rate_m_s: c.descent_rate_m_s,
@@ -478,29 +491,12 @@ impl Settings {
             failsafe_descent_s: c.failsafe_descent_s,
             fix_timeout_s: c.fix_timeout_s,
             gravity_m_s2: c.global.gravity_m_s2,
-            speed_at_min_rad_s: 0.0,
-            counts_per_rad_s: 0.0,
-            spin_up_speed_rad_s: 0.0,
-        }
-    }
-
-    /// With the motor map's linear coefficients derived.
-    fn with_motor_map(mut self) -> Result<Self, FlightError> {
-        let m = self.motor_map;
-        let bad = |_| FlightError::InvalidConfig { field: "motor_map" };
-        let lo = m
-            .motor_speed_rad_s_from_command(m.command_min)
-            .map_err(bad)?;
-        let hi = m
-            .motor_speed_rad_s_from_command(m.command_max)
-            .map_err(bad)?;
-        self.speed_at_min_rad_s = lo;
-        self.counts_per_rad_s = (m.command_max - m.command_min) / (hi - lo);
-        self.spin_up_speed_rad_s = m
-            .saturating_motor_speed_rad_s_from_command(self.spin_up_command)
-            .map_err(bad)?
-            .0;
-        Ok(self)
+            command_min: m.command_min,
+            command_max: m.command_max,
+            speed_at_min_rad_s: lo,
+            counts_per_rad_s: (m.command_max - m.command_min) / (hi - lo),
+            spin_up_speed_rad_s,
+        })
     }
 }
 
@@ -533,28 +529,42 @@ impl Attitude {
     /// One sample, in place: Euler rates (roll, pitch) in rad/s, the accelerometer's
     /// `[ax, ay, az]` in G, dt in s. The high-pass integrator uses no accelerometer (the two
     /// atan2 are skipped); the others predict on the gyro alone in free fall (zero specific
-    /// force: no gravity direction). On an error the roll filter may have been updated: the
-    /// caller restores its copy (every filter leaves itself unchanged on its own error).
+    /// force: no gravity direction). Atomic: on an error both filters are as they were (each
+    /// filter leaves itself unchanged on its own error; the roll filter is restored from a copy
+    /// if the pitch filter fails).
     #[inline]
-    fn update(&mut self, rates: [f32; 2], accel: [f32; 3], dt: f32) -> Result<(), EstimatorError> {
+    fn update(
+        &mut self,
+        rates: [f32; 2],
+        accel: [f32; 3],
+        dt: f32,
+    ) -> Result<[f32; 2], EstimatorError> {
         #[inline(always)]
-        fn pair<F: AngleEstimator>(
+        fn pair<F: AngleEstimator + Copy>(
             f: &mut [F; 2],
             rates: [f32; 2],
             tilt: Option<AccelTilt>,
             dt: f32,
-        ) -> Result<(), EstimatorError> {
-            match tilt {
-                Some(t) => {
-                    f[0].update_angle(rates[0], t.roll_rad, dt)?;
-                    f[1].update_angle(rates[1], t.pitch_rad, dt)?;
-                }
-                None => {
-                    f[0].predict_angle(rates[0], dt)?;
-                    f[1].predict_angle(rates[1], dt)?;
+        ) -> Result<[f32; 2], EstimatorError> {
+            let [roll, pitch] = f;
+            let roll_before = *roll;
+            let (roll_rad, pitch_result) = match tilt {
+                Some(t) => (
+                    roll.update_angle(rates[0], t.roll_rad, dt)?,
+                    pitch.update_angle(rates[1], t.pitch_rad, dt),
+                ),
+                None => (
+                    roll.predict_angle(rates[0], dt)?,
+                    pitch.predict_angle(rates[1], dt),
+                ),
+            };
+            match pitch_result {
+                Ok(pitch_rad) => Ok([roll_rad, pitch_rad]),
+                Err(e) => {
+                    *roll = roll_before;
+                    Err(e)
                 }
             }
-            Ok(())
         }
         let tilt = || AccelTilt::from_accel(accel[0], accel[1], accel[2]).ok();
         match self {
@@ -578,6 +588,37 @@ impl Attitude {
             Attitude::Kalman(f) => zero(f),
             Attitude::ArDrone(f) => zero(f),
         }
+    }
+}
+
+/// Sines and cosines of the roll and pitch estimate, computed once per sample when the
+/// estimate changes: the tilt compensation of this sample and the Euler rates (eq. 2.8) of the
+/// next one both need them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AttitudeTrig {
+    sin_roll: f32,
+    cos_roll: f32,
+    sin_pitch: f32,
+    cos_pitch: f32,
+}
+
+impl AttitudeTrig {
+    #[inline]
+    fn of([roll_rad, pitch_rad]: [f32; 2]) -> Self {
+        let (sin_roll, cos_roll) = roll_rad.sin_cos();
+        let (sin_pitch, cos_pitch) = pitch_rad.sin_cos();
+        Self {
+            sin_roll,
+            cos_roll,
+            sin_pitch,
+            cos_pitch,
+        }
+    }
+
+    /// `cos(phi) cos(theta)`: the vertical component of the body z axis (R33 of eq. 2.6).
+    #[inline]
+    fn vertical_share(&self) -> f32 {
+        self.cos_roll * self.cos_pitch
     }
 }
 
@@ -702,12 +743,16 @@ pub struct FlightController {
     attitude: Attitude,
     /// Their angles (roll, pitch) in rad, kept with every change of `attitude`.
     attitude_rad: [f32; 2],
+    /// The sines and cosines of `attitude_rad`, kept with it.
+    attitude_trig: AttitudeTrig,
     yaw_rad: f32,
     vertical_speed: RegressionDerivative<3>,
     height_m: f32,
     vertical_speed_m_s: f32,
     body_rate: [f32; 3],
     position: PositionFilter,
+    /// Its estimate, kept with every change of `position`.
+    position_estimate: PositionEstimate,
     fix_age_s: f32,
     tilt_reference: TiltReference,
     height_reference_m: f32,
@@ -719,6 +764,9 @@ pub struct FlightController {
     limits: ChannelLimits,
     /// Set by a failsafe: land, and take off again only after a height set point <= 0.
     failsafe_latched: bool,
+    /// The global loop has run since its last reset, so a sample without a position set point
+    /// resets it (once: resetting a loop at rest again would change nothing).
+    global_active: bool,
 }
 
 impl FlightController {
@@ -745,18 +793,21 @@ impl FlightController {
                 Attitude::ArDrone([ArDroneKalman::with_sample_period(c, dt).map_err(est)?; 2])
             }
         };
+        let position = PositionFilter::new(&config.position_filter).map_err(est)?;
         Ok(Self {
-            config: Settings::of(&config).with_motor_map()?,
+            config: Settings::new(&config)?,
             local: LocalController::new(config.local).map_err(FlightError::Local)?,
             global: GlobalController::new(config.global).map_err(FlightError::Global)?,
             attitude_rad: attitude.angles_rad(),
+            attitude_trig: AttitudeTrig::of(attitude.angles_rad()),
             attitude,
             yaw_rad: 0.0,
             vertical_speed: RegressionDerivative::new(config.height_period_s).map_err(est)?,
             height_m: 0.0,
             vertical_speed_m_s: 0.0,
             body_rate: [0.0; 3],
-            position: PositionFilter::new(&config.position_filter).map_err(est)?,
+            position,
+            position_estimate: position.estimate(),
             fix_age_s: f32::INFINITY,
             tilt_reference: TiltReference::default(),
             height_reference_m: 0.0,
@@ -766,6 +817,7 @@ impl FlightController {
             motor_speed: [0.0; 4],
             limits: ChannelLimits::default(),
             failsafe_latched: false,
+            global_active: false,
         })
     }
 
@@ -776,12 +828,14 @@ impl FlightController {
         self.enter_motors_off();
         self.attitude.reset_angles();
         self.attitude_rad = self.attitude.angles_rad();
+        self.attitude_trig = AttitudeTrig::of(self.attitude_rad);
         self.yaw_rad = 0.0;
         self.vertical_speed.reset();
         self.height_m = 0.0;
         self.vertical_speed_m_s = 0.0;
         self.body_rate = [0.0; 3];
         self.position.reset();
+        self.position_estimate = self.position.estimate();
         self.fix_age_s = f32::INFINITY;
         self.tilt_reference = TiltReference::default();
         self.height_reference_m = 0.0;
@@ -811,19 +865,20 @@ impl FlightController {
             body_rate_rad_s: self.body_rate,
             height_m: self.height_m,
             vertical_speed_m_s: self.vertical_speed_m_s,
-            position: self.position.estimate(),
+            position: self.position_estimate,
             fix_age_s: self.fix_age_s,
         }
     }
 
     /// The output for the current state (the last command and the current estimates).
     #[must_use]
+    #[inline(never)]
     pub fn output(&self) -> FlightOutput {
         self.output_with(false)
     }
 
     /// [`FlightController::output`] with `fix_rejected` set, built in the caller's slot.
-    #[inline]
+    #[inline(always)]
     fn output_with(&self, fix_rejected: bool) -> FlightOutput {
         let mut motor_fraction = [0.0f32; 4];
         let mut motor_pwm = [0u16; 4];
@@ -836,9 +891,9 @@ impl FlightController {
             let counts = if w > 0.0 {
                 min_f(
                     clamp_f(
-                        c.motor_map.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s,
-                        c.motor_map.command_min,
-                        c.motor_map.command_max,
+                        c.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s,
+                        c.command_min,
+                        c.command_max,
                     ),
                     f32::from(PWM_FULL_SCALE),
                 )
@@ -869,6 +924,7 @@ impl FlightController {
         self.limits = ChannelLimits::default();
         self.local.reset();
         self.global.reset();
+        self.global_active = false;
     }
 
     fn motors_running(&self) -> bool {
@@ -977,9 +1033,12 @@ impl FlightController {
         let est = FlightError::Estimator;
 
         // 1. Attitude: Euler rates (eq. 2.8) at the previous estimate.
-        let [phi, theta] = self.attitude_rad;
-        let (sphi, cphi) = phi.sin_cos();
-        let (sth, cth) = theta.sin_cos();
+        let AttitudeTrig {
+            sin_roll: sphi,
+            cos_roll: cphi,
+            sin_pitch: sth,
+            cos_pitch: cth,
+        } = self.attitude_trig;
         let (roll_rate, pitch_rate, yaw_rate) = if cth.abs() > 0.1 {
             let tth = sth / cth;
             (
@@ -990,28 +1049,23 @@ impl FlightController {
         } else {
             (p, q, r)
         };
-        // In place, with one copy to restore if this or a later estimator fails.
-        let attitude_before = self.attitude;
-        if let Err(e) = self
-            .attitude
-            .update([roll_rate, pitch_rate], [ax, ay, az], dt)
-        {
-            self.attitude = attitude_before;
-            return Err(est(e));
-        }
-        let attitude_rad = self.attitude.angles_rad();
-
-        // 2. Height.
+        // 2. Height, on a copy committed below (before the attitude, so that only a position
+        // fix can fail after the attitude filters have been updated).
         let mut vertical_speed = None;
         if s.new_height {
-            vertical_speed = Some(self.vertical_speed);
-            if let Some(r) = vertical_speed.as_mut()
-                && let Err(e) = r.update(s.height_m)
-            {
-                self.attitude = attitude_before;
-                return Err(est(e));
-            }
+            let mut r = self.vertical_speed;
+            r.update(s.height_m).map_err(est)?;
+            vertical_speed = Some(r);
         }
+
+        // The attitude filters update in place (atomically); a copy to restore is kept only if
+        // a position fix, which can still fail, comes with the sample.
+        let attitude_before = fix.map(|_| self.attitude);
+        let attitude_rad = self
+            .attitude
+            .update([roll_rate, pitch_rate], [ax, ay, az], dt)
+            .map_err(est)?;
+        let attitude_trig = AttitudeTrig::of(attitude_rad);
 
         // 3. Position fix (the filter's update is atomic itself, and last of the fallible ones).
         let mut fix_age_s = self.fix_age_s + dt;
@@ -1033,9 +1087,12 @@ impl FlightController {
                     c.nominal_dt_s
                 };
                 if let Err(e) = self.position.update([f.x_m, f.y_m], accel, dt_fix) {
-                    self.attitude = attitude_before;
+                    if let Some(a) = attitude_before {
+                        self.attitude = a;
+                    }
                     return Err(est(e));
                 }
+                self.position_estimate = self.position.estimate();
                 fix_age_s = 0.0;
                 fix_dt = Some(dt_fix);
             } else {
@@ -1045,6 +1102,7 @@ impl FlightController {
 
         // Commit the estimators.
         self.attitude_rad = attitude_rad;
+        self.attitude_trig = attitude_trig;
         self.yaw_rad = wrap_pi(self.yaw_rad + yaw_rate * dt);
         self.body_rate = s.gyro_rad_s;
         if let Some(r) = vertical_speed {
@@ -1060,18 +1118,20 @@ impl FlightController {
         // cannot fail here).
         if let (Some(dt_fix), Some([x, y]), FlightMode::Flying) = (fix_dt, sp.position_m, self.mode)
         {
-            let pe = self.position.estimate();
+            let pe = self.position_estimate;
             self.tilt_reference = self
                 .global
                 .update(x, y, &pe, self.yaw_rad, dt_fix)
                 .map_err(FlightError::Global)?;
+            self.global_active = true;
         }
         if sp.position_m.is_none()
             || self.fix_age_s > c.fix_timeout_s
             || self.mode != FlightMode::Flying
         {
-            if sp.position_m.is_none() {
+            if sp.position_m.is_none() && self.global_active {
                 self.global.reset();
+                self.global_active = false;
             }
             self.tilt_reference = TiltReference::default();
         }
@@ -1157,9 +1217,14 @@ impl FlightController {
                     height_m: est.height_m,
                     ..self.local_setpoint(sp)
                 };
-                let thrust = self.local.thrust_channel_for_speed(w) * self.local.tilt_factor(&est);
+                let k = self
+                    .local
+                    .tilt_for_share(self.attitude_trig.vertical_share());
+                let thrust = self.local.thrust_channel_for_speed(w) * k;
                 // Checked inputs (see `try_step`), a finite ramp: the local step cannot fail.
-                let out = self.local.run_checked(&lsp, &est, dt, Some(thrust));
+                let out = self
+                    .local
+                    .run_checked_outlined(&lsp, &est, dt, k, Some(thrust));
                 self.motor_speed = out.motors;
                 self.limits = out.limits;
                 let ramp = ChannelCommand {
@@ -1195,7 +1260,10 @@ impl FlightController {
                 let est = self.local_estimate();
                 let lsp = self.local_setpoint(sp);
                 // Checked inputs (see `try_step`): the local step cannot fail.
-                let out = self.local.run_checked(&lsp, &est, dt, None);
+                let k = self
+                    .local
+                    .tilt_for_share(self.attitude_trig.vertical_share());
+                let out = self.local.run_checked(&lsp, &est, dt, k, None);
                 self.motor_speed = out.motors;
                 self.limits = out.limits;
             }

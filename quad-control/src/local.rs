@@ -12,9 +12,9 @@ use num_traits::Float;
 use quad_dynamics::{Allocation, ArDrone};
 
 use crate::allocation::PhysicalAllocator;
-use crate::mixer::{ChannelCommand, MixError, MixOutput, MotorLimits, RpmMixer};
+use crate::mixer::{ChannelCommand, DEMAND_BOUND, MixError, MixOutput, MotorLimits, RpmMixer};
 use crate::pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidError, PidInput};
-use crate::throttle::{tilt_floor, vertical_share_floored};
+use crate::throttle::{floor_share, tilt_floor};
 use crate::util::all_finite;
 
 /// Lowest motor command while flying, counts of 0..511: about 0x50 keeps a running motor
@@ -456,6 +456,9 @@ pub struct LocalController {
     /// compensation.
     tilt_floor: f32,
     physical: bool,
+    /// Every PID output limit is within the mixer's demand bound even after the largest tilt
+    /// factor: the PID demands need no bounding before mixing (decided once, in `new`).
+    pid_demands_bounded: bool,
 }
 
 impl LocalController {
@@ -478,6 +481,13 @@ impl LocalController {
             ),
         };
         let pid = |c: PidConfig| Pid::new(c).map_err(LocalError::Pid);
+        // The tilt factor is at most 1 / cos(1.5) < 16 (the limit is clamped to 1.5 rad).
+        let bounded = |c: &PidConfig| {
+            c.output_min.abs() <= DEMAND_BOUND / 16.0 && c.output_max.abs() <= DEMAND_BOUND / 16.0
+        };
+        let pid_demands_bounded = [&config.height, &config.roll, &config.pitch, &config.yaw]
+            .into_iter()
+            .all(bounded);
         Ok(Self {
             height: pid(config.height)?,
             roll: pid(config.roll)?,
@@ -487,6 +497,7 @@ impl LocalController {
             hover_feed_forward: config.hover_feed_forward,
             tilt_floor: tilt_floor(config.tilt_limit_rad),
             physical,
+            pid_demands_bounded,
         })
     }
 
@@ -571,7 +582,14 @@ impl LocalController {
     /// [`crate::tilt_compensation_thrust`] or [`crate::tilt_compensation_speed`] (by the
     /// mixing), with the floor `cos(tilt_limit_rad)` computed once in `new`.
     fn tilt(&self, est: &LocalEstimate) -> f32 {
-        let c = vertical_share_floored(est.roll_rad, est.pitch_rad, self.tilt_floor);
+        self.tilt_for_share(est.roll_rad.cos() * est.pitch_rad.cos())
+    }
+
+    /// [`LocalController::tilt_factor`] for a known `cos(phi) cos(theta)`: the
+    /// [`crate::FlightController`] has the sines and cosines of its attitude estimate already.
+    #[inline]
+    pub(crate) fn tilt_for_share(&self, vertical_share: f32) -> f32 {
+        let c = floor_share(vertical_share, self.tilt_floor);
         if self.physical {
             1.0 / c
         } else {
@@ -635,7 +653,8 @@ impl LocalController {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(LocalError::Pid(PidError::InvalidDt));
         }
-        Ok(self.run_checked(setpoint, estimate, dt_s, thrust))
+        let k = self.tilt(estimate);
+        Ok(self.run_checked_outlined(setpoint, estimate, dt_s, k, thrust))
     }
 
     /// The step of [`LocalController::update`] (`thrust: None`) or
@@ -643,16 +662,17 @@ impl LocalController {
     /// point, estimate and the thrust finite, `dt_s` finite and positive.
     /// [`crate::FlightController`] checks its sample and set points once and builds these from
     /// them and its (finite) estimators. Nothing here can fail, so the PIDs update in place.
+    /// `k` is the tilt factor of `estimate` ([`LocalController::tilt_factor`]).
     #[inline]
     pub(crate) fn run_checked(
         &mut self,
         setpoint: &LocalSetpoint,
         estimate: &LocalEstimate,
         dt_s: f32,
+        k: f32,
         thrust: Option<f32>,
     ) -> MixOutput {
         let [h, r, p, y] = self.inputs(setpoint, estimate, dt_s);
-        let k = self.tilt(estimate);
         let t = match thrust {
             Some(t) => t,
             None => self.height.update_checked(&h) * k,
@@ -668,16 +688,41 @@ impl LocalController {
         // thrust times the tilt factor (at most 1/cos(1.5)) to infinity, which the mixer
         // bounds like any other huge demand (so this step cannot fail half-way).
         let out = match &self.mixer {
-            Mixer::Rpm(m) => m.mix_finite(&demand),
+            // The PIDs' own demands are bounded by their output limits (decided in `new`); a
+            // given thrust may be anything finite.
+            Mixer::Rpm(m) => {
+                let d = if self.pid_demands_bounded && thrust.is_none() {
+                    demand
+                } else {
+                    demand.bounded()
+                };
+                m.mix_bounded(&d, &demand)
+            }
             Mixer::Physical(a) => a.allocate_finite(&demand),
         };
+        // The achieved channels are finite: the mixers' motor outputs lie within the limits.
         if thrust.is_none() {
-            self.height.report_achieved(out.achieved.thrust / k);
+            self.height.report_achieved_finite(out.achieved.thrust / k);
         }
-        self.roll.report_achieved(out.achieved.roll);
-        self.pitch.report_achieved(out.achieved.pitch);
-        self.yaw.report_achieved(out.achieved.yaw);
+        self.roll.report_achieved_finite(out.achieved.roll);
+        self.pitch.report_achieved_finite(out.achieved.pitch);
+        self.yaw.report_achieved_finite(out.achieved.yaw);
         out
+    }
+
+    /// [`LocalController::run_checked`] as a call, for the take-off ramp and the public
+    /// `update`: so that the flying step is its one inlined caller in a speed-optimised build
+    /// (a size-optimised build calls it from all three).
+    #[inline(never)]
+    pub(crate) fn run_checked_outlined(
+        &mut self,
+        setpoint: &LocalSetpoint,
+        estimate: &LocalEstimate,
+        dt_s: f32,
+        k: f32,
+        thrust: Option<f32>,
+    ) -> MixOutput {
+        self.run_checked(setpoint, estimate, dt_s, k, thrust)
     }
 
     /// The tilt compensation factor this controller applies for an estimate (speed or thrust

@@ -11,11 +11,11 @@ use core::fmt;
 use num_traits::Float;
 
 use crate::pid::Limit;
-use crate::util::{all_finite, clamp_f, clamp_ordered, map4, max_f, min_f, zip4};
+use crate::util::{all_finite, clamp_f, clamp_ordered, dot4, map4, max_f, min_f, zip4};
 
 /// Largest channel magnitude the mixers look at; larger demands are scaled down first (they are
 /// far outside every motor range, so the result is the same, and no sum can overflow).
-const DEMAND_BOUND: f32 = 1.0e30;
+pub(crate) const DEMAND_BOUND: f32 = 1.0e30;
 
 /// Roll signs per motor (front-left, front-right, rear-right, rear-left): the left motors (0, 3)
 /// raise a positive roll torque (right side down, body x forward, y left, z up), eq. 2.18.
@@ -61,7 +61,7 @@ impl ChannelCommand {
 
     /// The same demand with every channel bounded to [`DEMAND_BOUND`]; roll and pitch are scaled
     /// together so that their direction is kept.
-    fn bounded(&self) -> Self {
+    pub(crate) fn bounded(&self) -> Self {
         let m = self.roll.abs().max(self.pitch.abs());
         let s = if m > DEMAND_BOUND {
             DEMAND_BOUND / m
@@ -93,6 +93,7 @@ pub struct ChannelLimits {
 impl ChannelLimits {
     /// Compares achieved with demanded, channel by channel.
     #[must_use]
+    #[inline]
     pub fn of(demanded: &ChannelCommand, achieved: &ChannelCommand) -> Self {
         Self {
             thrust: Limit::of(demanded.thrust, achieved.thrust),
@@ -232,7 +233,7 @@ pub fn mix_rpm(c: &ChannelCommand) -> [f32; 4] {
 #[must_use]
 #[inline]
 pub fn unmix_rpm(m: &[f32; 4]) -> ChannelCommand {
-    let dot = |s: &[f32; 4]| s.iter().zip(m).map(|(s, m)| s * m).sum::<f32>();
+    let dot = |s: &[f32; 4]| dot4(s, m);
     let k = core::f32::consts::SQRT_2 / 4.0;
     ChannelCommand {
         thrust: (m[0] + m[1] + m[2] + m[3]) / 4.0,
@@ -297,7 +298,14 @@ impl RpmMixer {
     /// PIDs return finite outputs by construction).
     #[inline]
     pub(crate) fn mix_finite(&self, demand: &ChannelCommand) -> MixOutput {
-        let d = demand.bounded();
+        self.mix_bounded(&demand.bounded(), demand)
+    }
+
+    /// The mixing of `demand`, given as `d`: `demand` itself if every channel is known to be
+    /// within [`DEMAND_BOUND`] (the local controller's PIDs with bounded output limits), else
+    /// `demand.bounded()`. The limits compare the achieved channels with `demand`.
+    #[inline]
+    pub(crate) fn mix_bounded(&self, d: &ChannelCommand, demand: &ChannelCommand) -> MixOutput {
         let rp = map4(SIGNS, |(r, p, _)| {
             FRAC_1_SQRT_2 * (r * d.roll + p * d.pitch)
         });

@@ -211,6 +211,7 @@ impl Limit {
     /// # approx::assert_relative_eq!(1.0_f32, 1.0);
     /// ```
     #[must_use]
+    #[inline]
     pub fn of(demanded: f32, achieved: f32) -> Self {
         let tol = 1e-5 * max_f(max_f(demanded.abs(), achieved.abs()), 1.0);
         if achieved < demanded - tol {
@@ -445,14 +446,20 @@ impl Pid {
         // can make the state non-finite. `unlimited` is the sum of the integral, the derivative
         // and two more terms: it is finite only if every one of them is (a non-finite summand
         // makes the sum infinite or NaN), so one check covers all three stored values.
-        let mut next = if self.simple {
-            self.compute(input, |x| x, true)
-        } else {
-            self.compute_general(*input)
-        };
-        if !next.unlimited.is_finite() {
-            next = self.compute_bounded(*input);
+        // Only the simple channel's path is inlined, and it commits from registers: the general
+        // law and the fallback are one out-of-line call that commits itself.
+        if self.simple {
+            let next = self.compute(input, |x| x, true);
+            if next.unlimited.is_finite() {
+                return self.commit(&next);
+            }
         }
+        self.update_general(*input)
+    }
+
+    /// Stores a step's state; returns its output.
+    #[inline(always)]
+    fn commit(&mut self, next: &Step) -> f32 {
         self.integral = next.integral;
         self.derivative = next.derivative;
         self.previous = next.previous;
@@ -462,13 +469,19 @@ impl Pid {
         next.output
     }
 
-    /// The control law for a configuration that is not [`is_simple`], out of line: the thesis'
-    /// channels are all simple, so only their path is inlined into every caller (the general
-    /// one would double each PID's inlined code).
+    /// The update for a configuration that is not [`is_simple`], and the overflow fallback of
+    /// every configuration, out of line: the thesis' channels are all simple, so only their
+    /// path is inlined into every caller (the general one would double each PID's inlined
+    /// code). For a simple configuration the general law gives the simple path's result (here:
+    /// one that overflowed), so the fallback then follows as for any other.
     #[inline(never)]
-    fn compute_general(&self, input: PidInput) -> Step {
+    fn update_general(&mut self, input: PidInput) -> f32 {
         // By value, as in `compute_bounded`: the simple path keeps its input in registers.
-        self.compute(&input, |x| x, false)
+        let mut next = self.compute(&input, |x| x, false);
+        if !next.unlimited.is_finite() {
+            next = self.compute_bounded(input);
+        }
+        self.commit(&next)
     }
 
     /// The overflow fallback of [`Pid::update_checked`], out of line so that the fast path
@@ -549,10 +562,17 @@ impl Pid {
     /// the next update's anti-windup. Non-finite values are ignored.
     pub fn report_achieved(&mut self, achieved: f32) {
         if achieved.is_finite() {
-            // Replaces the PID's own (output-limited) value: the mixer's achieved value is what
-            // the plant got, so the next update's anti-windup compares the demand with it.
-            self.achieved = achieved;
+            self.report_achieved_finite(achieved);
         }
+    }
+
+    /// [`Pid::report_achieved`] for a value the caller knows to be finite (the local
+    /// controller's mixer outputs).
+    #[inline]
+    pub(crate) fn report_achieved_finite(&mut self, achieved: f32) {
+        // Replaces the PID's own (output-limited) value: the mixer's achieved value is what the
+        // plant got, so the next update's anti-windup compares the demand with it.
+        self.achieved = achieved;
     }
 
     /// Bumpless hand-over: seeds the integrator (and the derivative history) so that an update
@@ -613,12 +633,9 @@ struct Step {
 /// NaN stays NaN (so the fast path of `update` notices it).
 #[inline(always)]
 fn clamp_sym(x: f32, limit: f32) -> f32 {
-    // Plain compares (no assertion on the limits, which are validated): NaN fails both.
-    if x < -limit {
-        -limit
-    } else if x > limit {
-        limit
-    } else {
-        x
-    }
+    // Plain compares (no assertion on the limits, which are validated), in the order of the
+    // SSE max/min instructions: NaN fails both compares and stays.
+    let lo = -limit;
+    let x = if lo > x { lo } else { x };
+    if limit < x { limit } else { x }
 }

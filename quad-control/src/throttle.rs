@@ -22,8 +22,18 @@ pub(crate) fn tilt_floor(tilt_limit_rad: f32) -> f32 {
 /// `cos(phi) cos(theta)` floored at `floor` (from [`tilt_floor`]); a NaN angle gives `floor`.
 #[inline]
 pub(crate) fn vertical_share_floored(roll_rad: f32, pitch_rad: f32, floor: f32) -> f32 {
-    let c = roll_rad.cos() * pitch_rad.cos();
-    if c.is_nan() { floor } else { c.max(floor) }
+    floor_share(roll_rad.cos() * pitch_rad.cos(), floor)
+}
+
+/// A vertical share `cos(phi) cos(theta)` floored at `floor`; NaN gives `floor` (one compare:
+/// it is false for NaN).
+#[inline]
+pub(crate) fn floor_share(vertical_share: f32, floor: f32) -> f32 {
+    if vertical_share > floor {
+        vertical_share
+    } else {
+        floor
+    }
 }
 
 /// Tilt compensation factor for a rotor-speed (RPM-domain) thrust channel, eq. 4.1:

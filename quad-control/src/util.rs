@@ -21,10 +21,16 @@ pub(crate) fn bounded(x: f32) -> f32 {
 /// instructions per value and one compare, no branch per value.
 #[inline(always)]
 pub(crate) fn all_finite(values: &[f32]) -> bool {
-    values.iter().fold(0.0f32, |acc, v| acc + v * 0.0) == 0.0
+    let mut acc = 0.0f32;
+    for v in values {
+        acc += v * 0.0;
+    }
+    acc == 0.0
 }
 
-/// `x` wrapped to (-pi, pi] (finite `x`; exact for |x| < 2 pi up to one rounding).
+/// `x` wrapped to (-pi, pi] (finite `x`; exact for |x| < 2 pi up to one rounding). Inlined:
+/// the common case is two compares; the remainder is a cold call.
+#[inline]
 pub(crate) fn wrap_pi(x: f32) -> f32 {
     use core::f32::consts::{PI, TAU};
     if x > -PI && x <= PI {
@@ -63,14 +69,19 @@ pub(crate) fn clamp_f(x: f32, lo: f32, hi: f32) -> f32 {
 /// (`lo <= hi`, neither NaN), the same result.
 #[inline(always)]
 pub(crate) fn clamp_ordered(x: f32, lo: f32, hi: f32) -> f32 {
-    let mut x = x;
-    if x < lo {
-        x = lo;
-    }
-    if x > hi {
-        x = hi;
-    }
-    x
+    // `f32::clamp`'s two compares, written in the operand order of the SSE max/min
+    // instructions (NaN fails both compares and stays).
+    let x = if lo > x { lo } else { x };
+    if hi < x { hi } else { x }
+}
+
+/// `a[0] b[0] + a[1] b[1] + a[2] b[2] + a[3] b[3]`, summed left to right (the order, and so the
+/// result, of `a.iter().zip(b).map(|(a, b)| a * b).sum()`), without the iterator adapters that
+/// a size-optimised build leaves as calls.
+#[inline(always)]
+pub(crate) fn dot4(a: &[f32; 4], b: &[f32; 4]) -> f32 {
+    let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (a, b);
+    a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
 }
 
 /// `[f(a[0]), f(a[1]), f(a[2]), f(a[3])]` without indexing (and without `core::array::from_fn`,

@@ -334,6 +334,64 @@ fn a_rejected_sample_changes_nothing_for_every_estimator() {
     }
 }
 
+/// A position fix the position filter refuses (finite, but so far away that its velocity
+/// overflows) fails the step after the attitude filters have been updated: the step must undo
+/// them, so the controller is exactly as before but for the rejected-sample counter.
+#[test]
+fn a_fix_the_position_filter_refuses_undoes_the_attitude_update() {
+    let estimators = [
+        AttitudeEstimator::HighPass {
+            time_constant_s: 2.0,
+        },
+        AttitudeEstimator::Complementary {
+            time_constant_s: 0.5,
+        },
+        AttitudeEstimator::Kalman(Default::default()),
+        AttitudeEstimator::DriverKalman(Default::default()),
+    ];
+    for attitude_estimator in estimators {
+        let config = FlightConfig {
+            attitude_estimator,
+            ..FlightConfig::ardrone()
+        };
+        let mut fc = FlightController::new(config).unwrap();
+        let mut sim = Sim::on_ground();
+        let sp = SetPoints {
+            height_m: 1.0,
+            position_m: Some([0.2, -0.1]),
+            ..SetPoints::default()
+        };
+        run(&mut fc, &mut sim, &sp, 3.0);
+        let mut good = sim.sense();
+        // A rotating drone, so that the attitude update changes both angles.
+        good.gyro_rad_s = [0.3, -0.2, 0.1];
+        let before = fc;
+        let far = PositionFix {
+            x_m: 3.0e38,
+            y_m: 0.0,
+        };
+        let r = fc.step(&good, &sp, Some(&far)).unwrap_err();
+        assert!(
+            matches!(r.error, FlightError::Estimator(_)),
+            "{attitude_estimator:?}: {:?}",
+            r.error
+        );
+        assert_eq!(
+            r.output.estimate,
+            before.estimate(),
+            "{attitude_estimator:?}"
+        );
+        let (mut a, mut b) = (fc, before);
+        let fix = sim.fix();
+        assert_eq!(
+            a.step(&good, &sp, fix.as_ref()).unwrap(),
+            b.step(&good, &sp, fix.as_ref()).unwrap(),
+            "{attitude_estimator:?}"
+        );
+        assert_eq!(a, b, "{attitude_estimator:?}");
+    }
+}
+
 /// Every scalar of the configuration is checked under its own name.
 #[test]
 fn invalid_flight_configs_are_named() {

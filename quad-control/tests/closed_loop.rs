@@ -83,27 +83,58 @@ fn hover_holds_height_within_1_cm() {
     assert_relative_eq!(last.euler().roll, 0.0, epsilon = 1e-4);
 }
 
-/// The controller designed for drone 1 (430.5 g) flies drone 2 (436.5 g, 1.4 % heavier): the
-/// feed-forward is short by 1.4 % of the weight; the integrator (active within 5 cm) takes it
-/// over.
-#[test]
-fn hover_with_a_heavier_drone_recovers_to_1_mm() {
+/// Worst height error over the whole flight and over its last 10 s (signed mean too), flying
+/// drone 2 (436.5 g, 1.4 % heavier) with gains designed for drone 1 (430.5 g): the
+/// feed-forward is short by 1.4 % of the weight.
+fn heavier_drone(config: LocalConfig) -> (f64, f64, f64) {
     let sp = LocalSetpoint {
         height_m: 1.0,
         ..LocalSetpoint::default()
     };
-    let trace = fly_plant(ArDrone::thesis_drone_2(), sp, 20.0);
+    let trace = fly_with(ArDrone::thesis_drone_2(), config, sp, 20.0);
     let worst = trace
         .iter()
         .map(|(_, s)| (s.position_m.z - 1.0).abs())
         .fold(0.0, f64::max);
-    let late = trace
+    let late: Vec<f64> = trace
         .iter()
         .filter(|(t, _)| *t > 10.0)
-        .map(|(_, s)| (s.position_m.z - 1.0).abs())
-        .fold(0.0, f64::max);
-    println!("heavier drone: worst sag {worst:.4} m, after 10 s within {late:.2e} m");
-    // Without the integrator the sag would settle at dm/m * g / wn^2 = 0.0137 * 9.81 / 9 = 15 mm.
+        .map(|(_, s)| s.position_m.z - 1.0)
+        .collect();
+    let late_worst = late.iter().map(|e| e.abs()).fold(0.0, f64::max);
+    let late_mean = late.iter().sum::<f64>() / late.len() as f64;
+    (worst, late_worst, late_mean)
+}
+
+/// `LocalConfig::ardrone` has no height integrator (thesis 4.1): on the heavier drone the sag
+/// settles where the proportional term makes up the missing thrust,
+/// `dm/m g / wn^2 = 0.0137 * 9.81 / 9 = 15 mm` below the set point (linearised; within 5 %).
+#[test]
+fn hover_with_a_heavier_drone_sags_by_the_proportional_offset() {
+    let (worst, late, mean) = heavier_drone(LocalConfig::ardrone());
+    let (m1, m2) = (ArDrone::thesis().mass_kg, ArDrone::thesis_drone_2().mass_kg);
+    let predicted = (m2 - m1) / m2 * 9.81 / 9.0;
+    println!(
+        "heavier drone, no integrator: worst sag {worst:.4} m, after 10 s {late:.4} m \
+         (mean {mean:.4} m; predicted -{predicted:.4} m)"
+    );
+    assert!(mean < 0.0, "sags: {mean} m");
+    assert!((-mean - predicted).abs() < 0.05 * predicted, "{mean} m");
+    // Settled: no drift or oscillation about the offset after 10 s.
+    assert!(late - -mean < 1e-3, "{late} m vs mean {mean} m");
+}
+
+/// With the integrator of [`LocalConfig::design`] (active within 5 cm) the same flight is back
+/// within 1 mm after 10 s: the integrator takes the missing weight over.
+#[test]
+fn hover_with_a_heavier_drone_recovers_to_1_mm_with_the_design_integrator() {
+    let config = LocalConfig::design(&ArDrone::thesis(), &LocalDesign::default()).unwrap();
+    assert!(config.height.ki > 0.0);
+    let (worst, late, _) = heavier_drone(config);
+    println!(
+        "heavier drone, design integrator: worst sag {worst:.4} m, after 10 s within {late:.2e} m"
+    );
+    // Without the integrator the sag would settle at 15 mm (test above).
     assert!(worst < 0.015, "sag {worst} m");
     assert!(late < 0.001, "late error {late} m");
 }

@@ -32,28 +32,45 @@ pub struct GlobalConfig {
 
 impl GlobalConfig {
     /// Gains designed for the AR.Drone's attitude loop of [`crate::LocalConfig::ardrone`]:
-    /// a closed position loop with natural frequency 1.5 rad/s and damping 0.9 for
-    /// `x'' = a` (about 8 times slower than the attitude loop), integral `0.1 wn^3` within 0.2 m of the set point, a 12 degree
-    /// tilt limit.
+    /// a closed position loop for `x'' = a` with natural frequency `wn = 2.5` rad/s and damping
+    /// 0.9 (`kp = wn^2 = 6.25`, `kd = 2 zeta wn = 4.5`; about 5 times slower than the 12 rad/s
+    /// attitude loop), no integral (`ki = 0`), a 12 degree tilt limit.
+    ///
+    /// Tuned in the perfect simulation, as the thesis did (5.1), on its 0.6 m, 20 s circle:
+    /// - no integral, thesis 4.1: "for constant position target tracking with force as control
+    ///   input, integral term is usually not necessary". An integral `0.1 wn^3` (active within
+    ///   0.2 m) adds a slow closed-loop pole near `-0.1 wn`; with it, at 1.5 rad/s, the perfect
+    ///   circle came out 14 % too wide. The cost: a constant acceleration error (a tilt bias,
+    ///   wind) leaves a position offset `a / wn^2` (1 degree of tilt: 27 mm);
+    /// - 2.5 rad/s rather than 1.5 rad/s: at 1.5 rad/s, even without the integral, the circle
+    ///   comes out 2.8 % too small (`|G(j w)| < 1` at `w = 0.31` rad/s).
+    ///
+    /// The tuning assumes the true position and velocity. Fed by the FlightController's
+    /// default low-pass position filter (tau 0.05 s and 0.1 s) at 25 Hz fixes, the loop does
+    /// not come to rest: with ideal sensors it keeps an oscillation of about 1.3 s period,
+    /// 3 cm and 3 degrees of tilt (quad-control's test `flight`, position hold; 2.0 rad/s or
+    /// a faster filter settles).
     ///
     /// # Example
     /// ```
     /// use approx::assert_relative_eq;
     /// use quad_control::GlobalConfig;
     /// let c = GlobalConfig::ardrone();
-    /// assert_relative_eq!(c.x.kp, 2.25);
+    /// assert_relative_eq!(c.x.kp, 6.25);
+    /// assert_relative_eq!(c.x.kd, 4.5);
+    /// assert_eq!(c.x.ki, 0.0);
     /// assert!(c.validate().is_ok());
     /// ```
     #[must_use]
     pub fn ardrone() -> Self {
-        let wn = 1.5f32;
+        let wn = 2.5f32;
         let zeta = 0.9f32;
         let max_tilt_rad = 12.0f32.to_radians();
         let gravity_m_s2 = 9.81;
         let a_max = gravity_m_s2 * max_tilt_rad.tan();
         let pid = PidConfig {
             kp: wn * wn,
-            ki: 0.1 * wn * wn * wn,
+            ki: 0.0,
             kd: 2.0 * zeta * wn,
             derivative: DerivativeMode::MeasuredRate,
             derivative_lowpass_s: 0.0,

@@ -144,12 +144,28 @@ fn holds_a_position_at_any_yaw() {
         "position hold at yaw {yaw}: ({:.3}, {:.3}, {:.3}) m",
         p.x, p.y, p.z
     );
-    // Within 3 cm after 8 s (the integrator removes the last centimetre slowly).
+    // Within 3 cm after 8 s.
     assert!(
         (p.x - 1.0).abs() < 0.03 && (p.y + 0.5).abs() < 0.03,
         "position {p:?}"
     );
     assert!((out.estimate.yaw_rad - yaw).abs() < 0.02);
+    // Measured, not asserted: the 2.5 rad/s position loop on the 25 Hz fixes through the
+    // low-pass position filter (tau 0.05 s and 0.1 s) does not come to rest; it keeps a
+    // residual oscillation of about 1.3 s period (see GlobalConfig::ardrone).
+    let (mut worst, mut tilt) = (0.0f64, 0.0f64);
+    for _ in 0..400 {
+        run(&mut fc, &mut sim, &go, DT);
+        let p = sim.state.position_m;
+        worst = worst.max((p.x - 1.0).hypot(p.y + 0.5));
+        let e = sim.state.euler();
+        tilt = tilt.max(e.roll.abs().max(e.pitch.abs()));
+    }
+    println!(
+        "position hold, 8 to 10 s: largest error {:.1} cm, largest tilt {:.1} deg",
+        worst * 100.0,
+        tilt.to_degrees()
+    );
 }
 
 #[test]

@@ -193,32 +193,22 @@ impl Models {
         }
     }
 
-    /// The models of the thesis experiments: [`Models::family_defaults`] with the loop
-    /// structure of thesis section 4.1, tuned in the perfect simulation as the thesis did
-    /// (section 5.1):
+    /// The models of the thesis experiments: [`Models::family_defaults`] with two of the
+    /// driver's safety limits opened, because the thesis steps its references:
     ///
-    /// - no integral action on height and position (`ki = 0`): "for constant position target
-    ///   tracking with force as control input, integral term is usually not necessary" (4.1).
-    ///   The shipped `ki = 0.1 wn^3 / G` adds a slow closed-loop pole near `-0.1 wn`: with it
-    ///   (and the shipped 1.5 rad/s position loop below) the perfect circle comes out 14 %
-    ///   too wide; on the height steps, where quad-control's integral band keeps it small, it
-    ///   raises the overshoot from 0.2 % to 0.8 % (summary rows `perfect, family defaults`);
-    /// - position loop natural frequency 2.5 rad/s, damping 0.9 (`kp = 6.25`, `kd = 4.5`): the
-    ///   shipped 1.5 rad/s flies the 20 s circle 2.8 % too small (`|G(j w)| < 1` at
-    ///   `w = 0.31 rad/s`), more than the 2 % the perfect loop must meet;
-    /// - height reference slew rates of 5 m/s: the thesis steps the height reference (eq.
-    ///   4.1); the shipped 0.5 and 0.3 m/s ramps alone take 1 s to 2.3 s for the steps flown;
+    /// - height reference slew rates of 5 m/s, not the shipped 0.5 m/s up and 0.3 m/s down:
+    ///   the thesis steps the height reference (eq. 4.1); the shipped ramps alone take 1 s to
+    ///   2.3 s for the steps flown (summary rows `perfect, family defaults`);
     /// - attitude set points clamped at 20 degrees instead of the driver's 12: the thesis flies
     ///   15 degree roll and pitch steps (figures 5.10, 5.12).
+    ///
+    /// The gains are the shipped ones, which were tuned here in the perfect loop as the thesis
+    /// did (section 5.1): no integral on height (quad-control's `LocalConfig::ardrone`) and a
+    /// 2.5 rad/s, damping 0.9 position loop without integral (`GlobalConfig::ardrone`), as
+    /// thesis 4.1 argues ("for constant position target tracking with force as control input,
+    /// integral term is usually not necessary").
     pub fn experiments() -> Self {
         let mut m = Self::family_defaults();
-        m.flight.local.height.ki = 0.0;
-        let wn = 2.5_f32;
-        for p in [&mut m.flight.global.x, &mut m.flight.global.y] {
-            p.kp = wn * wn;
-            p.kd = 2.0 * 0.9 * wn;
-            p.ki = 0.0;
-        }
         m.flight.climb_rate_m_s = 5.0;
         m.flight.descent_rate_m_s = 5.0;
         m.flight.max_tilt_setpoint_rad = 20_f32.to_radians();

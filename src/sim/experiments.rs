@@ -780,10 +780,15 @@ pub fn circle(seed: u64) -> Result<ExperimentOutput, SimError> {
     Ok(out)
 }
 
-/// The shipped gains against the experiments' tuning ([`super::Models::family_defaults`]
-/// against [`super::Models::experiments`]): the perfect circle and height steps flown with the
-/// family's defaults, reported (no claim) so that the effect of the tuning shows in the summary.
-pub fn family_defaults_check() -> Result<ExperimentOutput, SimError> {
+/// The shipped defaults against the experiments' models ([`super::Models::family_defaults`]
+/// against [`super::Models::experiments`]), reported (no claim). The gains are the same: the
+/// perfect circle flown with the family's defaults (rows `perfect, family defaults`) equals the
+/// experiments' perfect circle, and would show a change of the shipped gains. The experiments
+/// open two of the driver's safety limits, which only the FlightController applies (realistic
+/// mode): the 0.5 / 0.3 m/s height slew and the 12 degree tilt clamp. The realistic height
+/// steps and roll step (seed `seed`, as the experiments' realistic runs) flown with them show
+/// what they cost on the thesis' stepped references (rows `realistic, family defaults`).
+pub fn family_defaults_check(seed: u64) -> Result<ExperimentOutput, SimError> {
     let mut out = ExperimentOutput::default();
     let models = super::Models::family_defaults();
     let mode = "perfect, family defaults";
@@ -804,20 +809,38 @@ pub fn family_defaults_check() -> Result<ExperimentOutput, SimError> {
         rms,
         "m",
     ));
-    let h = Scenario::height_steps(SimConfig::perfect());
+    let mode = "realistic, family defaults";
+    let h = Scenario::height_steps(SimConfig::realistic(seed));
     let run = super::simulate_with(&h, &models)?;
     for (i, (_, target, m)) in local_step_metrics(&run, 3, 0.02).into_iter().enumerate() {
         let Ok(m) = m else { continue };
         let label = format!("step{}_to_{target:.1}m", i + 1);
+        step_rows(&mut out.rows, &h.name, mode, &label, &m, "m", 1.0);
         out.rows.push(SummaryRow::new(
             &h.name,
             mode,
-            &format!("{label}_overshoot"),
-            m.overshoot_pct,
-            "%",
+            &format!("{label}_settling_time"),
+            m.settling_time_s.unwrap_or(f64::NAN),
+            "s",
         ));
+    }
+    let r = Scenario::attitude_step(
+        "roll",
+        15_f64.to_radians(),
+        1.0,
+        1.5,
+        SimConfig::realistic(seed),
+    );
+    let run = super::simulate_with(&r, &models)?;
+    for (i, (_, target, m)) in local_step_metrics(&run, 0, 1_f64.to_radians())
+        .into_iter()
+        .enumerate()
+    {
+        let Ok(m) = m else { continue };
+        let label = format!("step{}_to_{:.0}deg", i + 1, target * DEG);
+        step_rows(&mut out.rows, &r.name, mode, &label, &m, "deg", DEG);
         out.rows.push(SummaryRow::new(
-            &h.name,
+            &r.name,
             mode,
             &format!("{label}_settling_time"),
             m.settling_time_s.unwrap_or(f64::NAN),
@@ -984,8 +1007,8 @@ pub fn run_all(
     all.merge(point_to_point(options.seed)?);
     progress("circle tracking, yaw 0 and 45 degrees (figure 5.16)");
     all.merge(circle(options.seed)?);
-    progress("the family's shipped gains, for comparison");
-    all.merge(family_defaults_check()?);
+    progress("the family's shipped safety limits, for comparison");
+    all.merge(family_defaults_check(options.seed)?);
     if options.monte_carlo_seeds > 0 {
         progress(&format!(
             "Monte Carlo: {} realistic hover and circle flights each",

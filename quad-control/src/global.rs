@@ -31,52 +31,59 @@ pub struct GlobalConfig {
 }
 
 impl GlobalConfig {
-    /// Gains designed for the AR.Drone's attitude loop of [`crate::LocalConfig::ardrone`]:
-    /// a closed position loop for `x'' = a` with natural frequency `wn = 2.5` rad/s and damping
-    /// 0.9 (`kp = wn^2 = 6.25`, `kd = 2 zeta wn = 4.5`; about 5 times slower than the 12 rad/s
-    /// attitude loop), no integral (`ki = 0`), a 12 degree tilt limit.
+    /// Gains designed for the AR.Drone's attitude loop of [`crate::LocalConfig::ardrone`] and
+    /// the FlightController's default low-pass position filter at 25 Hz fixes: a closed
+    /// position loop for `x'' = a` with natural frequency `wn = 1.75` rad/s and damping 0.8
+    /// (`kp = wn^2 = 3.0625`, `kd = 2 zeta wn = 2.8`), an integral `ki = 0.05 wn^3 = 0.268`
+    /// active only within `integral_band = 0.1` m of the set point, a 12 degree tilt limit.
     ///
-    /// Tuned in the perfect simulation, as the thesis did (5.1), on its 0.6 m, 20 s circle:
-    /// - no integral, thesis 4.1: "for constant position target tracking with force as control
-    ///   input, integral term is usually not necessary". An integral `0.1 wn^3` (active within
-    ///   0.2 m) adds a slow closed-loop pole near `-0.1 wn`; with it, at 1.5 rad/s, the perfect
-    ///   circle came out 14 % too wide. The cost: a constant acceleration error (a tilt bias,
-    ///   wind) leaves a position offset `a / wn^2` (1 degree of tilt: 27 mm);
-    /// - 2.5 rad/s rather than 1.5 rad/s: at 1.5 rad/s, even without the integral, the circle
-    ///   comes out 2.8 % too small (`|G(j w)| < 1` at `w = 0.31` rad/s).
-    ///
-    /// The tuning assumes the true position and velocity. Fed by the FlightController's
-    /// default low-pass position filter (tau 0.05 s and 0.1 s) at 25 Hz fixes, the loop does
-    /// not come to rest: with ideal sensors it keeps an oscillation of about 1.3 s period,
-    /// 3 cm and 3 degrees of tilt (quad-control's test `flight`, position hold; 2.0 rad/s or
-    /// a faster filter settles).
+    /// - Bandwidth: the derivative acts on the filtered velocity (tau 0.1 s), behind the
+    ///   attitude loop (12 rad/s) and the 25 Hz fixes. On that loop the least damped
+    ///   closed-loop mode has damping 0.26 at 1.75 rad/s (linearised), against 0.16 at 2.0 and
+    ///   0.03 at 2.5 rad/s, which keeps swinging (3 cm, 3 degrees, 1.3 s period). The test
+    ///   `flight` asserts that the position hold comes to rest.
+    /// - Tracking: with `D` on the measured velocity the reference response is
+    ///   `(kp s + ki) / (s^3 + kd s^2 + kp s + ki)`. Its gain below `wn` is
+    ///   `1 - (kd^2 - 2 kp) w^2 / (2 kp^2) + ki kd / kp^2`: damping 0.8 keeps the first term
+    ///   small (0.9 % at the thesis' 20 s circle), but a full-time integral raises the gain by
+    ///   `ki kd / kp^2 = 2 zeta ki / wn^3` at every frequency between its slow pole
+    ///   (`~ -ki/kp`) and `wn` — it integrates the velocity lag `kd v / kp` of a moving
+    ///   reference (0.17 m on that circle) into a push outwards. The former `0.1 wn^3` active
+    ///   within 0.2 m (as wide as the lag) flew the circle 14 % too wide. The band of 0.1 m is
+    ///   narrower than the lag, so on the circle each axis integrates only around the zero
+    ///   crossings of its error, which cancel: 1.3 % in quad's perfect simulation (claim: 2 %).
+    /// - Bias removal: the band is wider than the offset `a / kp` a tilt bias leaves without
+    ///   integral (5.6 cm per degree); the integral's slow pole, near `-ki/kp = -0.09` rad/s, takes it
+    ///   out in some 20 s (test `flight`). A larger offset (more than 1.8 degrees) stays
+    ///   proportional.
     ///
     /// # Example
     /// ```
     /// use approx::assert_relative_eq;
     /// use quad_control::GlobalConfig;
     /// let c = GlobalConfig::ardrone();
-    /// assert_relative_eq!(c.x.kp, 6.25);
-    /// assert_relative_eq!(c.x.kd, 4.5);
-    /// assert_eq!(c.x.ki, 0.0);
+    /// assert_relative_eq!(c.x.kp, 3.0625);
+    /// assert_relative_eq!(c.x.kd, 2.8);
+    /// assert_relative_eq!(c.x.ki, 0.05 * 1.75f32.powi(3));
+    /// assert_relative_eq!(c.x.integral_band, 0.1);
     /// assert!(c.validate().is_ok());
     /// ```
     #[must_use]
     pub fn ardrone() -> Self {
-        let wn = 2.5f32;
-        let zeta = 0.9f32;
+        let wn = 1.75f32;
+        let zeta = 0.8f32;
         let max_tilt_rad = 12.0f32.to_radians();
         let gravity_m_s2 = 9.81;
         let a_max = gravity_m_s2 * max_tilt_rad.tan();
         let pid = PidConfig {
             kp: wn * wn,
-            ki: 0.0,
+            ki: 0.05 * wn * wn * wn,
             kd: 2.0 * zeta * wn,
             derivative: DerivativeMode::MeasuredRate,
             derivative_lowpass_s: 0.0,
             error_limit: 2.0,
             integral_limit: 0.5 * a_max,
-            integral_band: 0.2,
+            integral_band: 0.1,
             output_min: -a_max,
             output_max: a_max,
             anti_windup: AntiWindup::Clamp,

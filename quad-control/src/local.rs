@@ -152,35 +152,29 @@ impl LocalConfig {
         Ok(c)
     }
 
-    /// The AR.Drone 1 of the thesis with [`LocalDesign::default`] and rotor-speed mixing, and
-    /// no integral action on height (`height.ki = 0`; roll, pitch and yaw keep theirs).
+    /// The AR.Drone 1 of the thesis with [`LocalDesign::default`] and rotor-speed mixing
+    /// ([`LocalConfig::design`]), integrators included.
     ///
-    /// Thesis 4.1: "for constant position target tracking with force as control input,
-    /// integral term is usually not necessary". The design's `ki = 0.1 wn^3 / G` adds a slow
-    /// closed-loop pole near `-0.1 wn`; together with the position integral of
-    /// [`crate::GlobalConfig::ardrone`] it flew the simulator's perfect 0.6 m circle 14 % too
-    /// wide (quad's `cargo run --release --example thesis`, rows `perfect, family defaults`).
-    /// The cost: a constant thrust error is no longer integrated away. A drone 1.4 % heavier
-    /// than the design (the thesis' drone 2) hovers `dm/m g / wn^2 = 15 mm` low (test
-    /// `closed_loop`); [`LocalConfig::design`] keeps the integrator for a vehicle that needs it.
+    /// The height integrator (`ki = 0.1 wn^3 / G`, active within 5 cm of the set point) takes
+    /// over a constant thrust error: a drone 1.4 % heavier than the design (the thesis' drone
+    /// 2) sags 13 mm at most and is back within 0.6 mm after 10 s, where the proportional term
+    /// alone would leave `dm/m g / wn^2 = 15 mm` (test `closed_loop`). The band keeps it out
+    /// of a height step: a 0.5 m step settles into 1 cm in 1.53 s with 0.8 % overshoot.
     ///
     /// # Example
     /// ```
     /// use quad_control::LocalConfig;
     /// let c = LocalConfig::ardrone();
     /// assert!(c.validate().is_ok());
-    /// assert_eq!(c.height.ki, 0.0);
-    /// assert!(c.roll.ki > 0.0);
+    /// assert!(c.height.ki > 0.0 && c.roll.ki > 0.0);
     /// ```
     #[must_use]
     pub fn ardrone() -> Self {
-        let mut c = match Self::design(&ArDrone::thesis(), &LocalDesign::default()) {
+        match Self::design(&ArDrone::thesis(), &LocalDesign::default()) {
             Ok(c) => c,
             // The thesis parameters are valid (tested); keep a valid fallback rather than panic.
             Err(_) => Self::from_plant(&Vehicle::fallback(), &LocalDesign::default(), false),
-        };
-        c.height.ki = 0.0;
-        c
+        }
     }
 
     fn from_plant(v: &Vehicle, design: &LocalDesign, physical: bool) -> Self {

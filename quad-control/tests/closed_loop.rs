@@ -106,12 +106,14 @@ fn heavier_drone(config: LocalConfig) -> (f64, f64, f64) {
     (worst, late_worst, late_mean)
 }
 
-/// `LocalConfig::ardrone` has no height integrator (thesis 4.1): on the heavier drone the sag
+/// Without a height integrator (`ki = 0`, as thesis 4.1 suggests) the sag on the heavier drone
 /// settles where the proportional term makes up the missing thrust,
 /// `dm/m g / wn^2 = 0.0137 * 9.81 / 9 = 15 mm` below the set point (linearised; within 5 %).
 #[test]
-fn hover_with_a_heavier_drone_sags_by_the_proportional_offset() {
-    let (worst, late, mean) = heavier_drone(LocalConfig::ardrone());
+fn hover_with_a_heavier_drone_and_no_integrator_sags_by_the_proportional_offset() {
+    let mut config = LocalConfig::ardrone();
+    config.height.ki = 0.0;
+    let (worst, late, mean) = heavier_drone(config);
     let (m1, m2) = (ArDrone::thesis().mass_kg, ArDrone::thesis_drone_2().mass_kg);
     let predicted = (m2 - m1) / m2 * 9.81 / 9.0;
     println!(
@@ -124,16 +126,18 @@ fn hover_with_a_heavier_drone_sags_by_the_proportional_offset() {
     assert!(late - -mean < 1e-3, "{late} m vs mean {mean} m");
 }
 
-/// With the integrator of [`LocalConfig::design`] (active within 5 cm) the same flight is back
-/// within 1 mm after 10 s: the integrator takes the missing weight over.
+/// With the height integrator of `LocalConfig::ardrone` (the design's, active within 5 cm) the
+/// same flight is back within 1 mm after 10 s: the integrator takes the missing weight over.
 #[test]
-fn hover_with_a_heavier_drone_recovers_to_1_mm_with_the_design_integrator() {
-    let config = LocalConfig::design(&ArDrone::thesis(), &LocalDesign::default()).unwrap();
+fn hover_with_a_heavier_drone_recovers_to_1_mm() {
+    let config = LocalConfig::ardrone();
     assert!(config.height.ki > 0.0);
-    let (worst, late, _) = heavier_drone(config);
-    println!(
-        "heavier drone, design integrator: worst sag {worst:.4} m, after 10 s within {late:.2e} m"
+    assert_eq!(
+        config,
+        LocalConfig::design(&ArDrone::thesis(), &LocalDesign::default()).unwrap()
     );
+    let (worst, late, _) = heavier_drone(config);
+    println!("heavier drone: worst sag {worst:.4} m, after 10 s within {late:.2e} m");
     // Without the integrator the sag would settle at 15 mm (test above).
     assert!(worst < 0.015, "sag {worst} m");
     assert!(late < 0.001, "late error {late} m");

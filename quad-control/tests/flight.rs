@@ -16,6 +16,8 @@ struct Sim {
     state: State,
     input: Input,
     k: u64,
+    /// Added to the roll and pitch gyro readings, rad/s.
+    gyro_bias_rad_s: f64,
 }
 
 impl Sim {
@@ -25,6 +27,7 @@ impl Sim {
             state: State::default(),
             input: Input::MotorSpeedRadS([0.0; 4]),
             k: 0,
+            gyro_bias_rad_s: 0.0,
         }
     }
 
@@ -33,7 +36,9 @@ impl Sim {
     }
 
     fn sense(&self) -> ImuSample {
-        let w = self.state.angular_velocity_body_rad_s;
+        let mut w = self.state.angular_velocity_body_rad_s;
+        w.x += self.gyro_bias_rad_s;
+        w.y += self.gyro_bias_rad_s;
         let f = if self.on_ground_now() {
             resting_level_g()
         } else {
@@ -144,28 +149,76 @@ fn holds_a_position_at_any_yaw() {
         "position hold at yaw {yaw}: ({:.3}, {:.3}, {:.3}) m",
         p.x, p.y, p.z
     );
-    // Within 3 cm after 8 s.
+    // Within 1 cm after 8 s.
     assert!(
-        (p.x - 1.0).abs() < 0.03 && (p.y + 0.5).abs() < 0.03,
+        (p.x - 1.0).abs() < 0.01 && (p.y + 0.5).abs() < 0.01,
         "position {p:?}"
     );
     assert!((out.estimate.yaw_rad - yaw).abs() < 0.02);
-    // Measured, not asserted: the 2.5 rad/s position loop on the 25 Hz fixes through the
-    // low-pass position filter (tau 0.05 s and 0.1 s) does not come to rest; it keeps a
-    // residual oscillation of about 1.3 s period (see GlobalConfig::ardrone).
+    // And at rest: over the next 4 s (three periods of the oscillation a 2.5 rad/s loop keeps
+    // on the low-pass position filter at 25 Hz fixes: 3 cm, 3 degrees, 1.3 s) the position
+    // stays within 1 cm and moves by less than 5 mm, the tilt stays below half a degree.
     let (mut worst, mut tilt) = (0.0f64, 0.0f64);
-    for _ in 0..400 {
+    let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+    for _ in 0..800 {
         run(&mut fc, &mut sim, &go, DT);
         let p = sim.state.position_m;
         worst = worst.max((p.x - 1.0).hypot(p.y + 0.5));
+        for (i, v) in [p.x, p.y].into_iter().enumerate() {
+            lo[i] = lo[i].min(v);
+            hi[i] = hi[i].max(v);
+        }
         let e = sim.state.euler();
         tilt = tilt.max(e.roll.abs().max(e.pitch.abs()));
     }
+    let swing = (hi[0] - lo[0]).max(hi[1] - lo[1]);
     println!(
-        "position hold, 8 to 10 s: largest error {:.1} cm, largest tilt {:.1} deg",
+        "position hold, 8 to 12 s: largest error {:.2} cm, swing {:.2} cm, largest tilt {:.2} deg",
         worst * 100.0,
+        swing * 100.0,
         tilt.to_degrees()
     );
+    assert!(worst < 0.01, "error {worst} m");
+    assert!(swing < 0.005, "swing {swing} m");
+    assert!(tilt < 0.5f64.to_radians(), "tilt {tilt} rad");
+}
+
+/// A tilt bias is integrated away: a gyro bias of 0.5 degree/s on roll and pitch leaves the
+/// high-pass attitude estimate 1 degree off on each axis (tau 2 s times the bias), which the
+/// position loop's proportional term alone would hold 8 cm off the set point (`g tan(1 deg)
+/// sqrt(2) / kp`). The position integrator (active within 0.1 m) takes it out.
+#[test]
+fn the_position_integrator_removes_a_tilt_bias() {
+    let hold = |config: FlightConfig| {
+        let mut fc = FlightController::new(config).unwrap();
+        let mut sim = Sim::on_ground();
+        sim.gyro_bias_rad_s = 0.5f64.to_radians();
+        let sp = SetPoints {
+            height_m: 1.0,
+            position_m: Some([0.0, 0.0]),
+            ..SetPoints::default()
+        };
+        let mut at = Vec::new();
+        for _ in 0..6 {
+            run(&mut fc, &mut sim, &sp, 5.0);
+            let p = sim.state.position_m;
+            at.push(p.x.hypot(p.y));
+        }
+        at
+    };
+    let with = hold(FlightConfig::ardrone());
+    let mut without = FlightConfig::ardrone();
+    without.global.x.ki = 0.0;
+    without.global.y.ki = 0.0;
+    let without = hold(without);
+    println!("tilt bias, error every 5 s: integrator {with:.3?} m, none {without:.3?} m");
+    let kp = f64::from(FlightConfig::ardrone().global.x.kp);
+    let offset = G * 1f64.to_radians().tan() * 2f64.sqrt() / kp;
+    assert!(
+        (without[5] - offset).abs() < 0.1 * offset,
+        "{without:?} vs {offset}"
+    );
+    assert!(with[3] < 0.02 && with[5] < 0.01, "{with:?}");
 }
 
 #[test]

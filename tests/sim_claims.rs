@@ -16,9 +16,11 @@ fn circle(config: SimConfig, yaw_deg: f64) -> f64 {
 }
 
 /// Perfect mode (true state fed back) tracks the 0.6 m, 20 s circle with an RMS radial error
-/// of at most 2 % of the radius, at yaw 0 and at a constant yaw of 45 degrees. Fails when the
-/// position loop's gain at the circle frequency is off by more than 2 % (for example the
-/// shipped integral gain: 15 %), or when the yaw rotation of the position error is wrong.
+/// of at most 2 % of the radius, at yaw 0 and at a constant yaw of 45 degrees (the shipped
+/// gains: 1.3 %). Fails when the position loop's gain at the circle frequency is off by more
+/// than 2 % (for example a position integral active on the whole circle, which adds
+/// `ki kd / kp^2`: 14 % with the former `0.1 wn^3` within 0.2 m at 1.5 rad/s), or when the yaw
+/// rotation of the position error is wrong.
 #[test]
 fn perfect_circle_radial_error_at_most_2_percent() {
     for yaw in [0.0, 45.0] {
@@ -31,10 +33,10 @@ fn perfect_circle_radial_error_at_most_2_percent() {
 /// the identified scale and offset, and the low-pass global filter the thesis flew: within the
 /// thesis' 10 % (section 5.3.3).
 ///
-/// And the loop must be the realistic one: the perfect loop flies this circle at 1.0 %, the
-/// realistic one at 2.7 % and 3.8 % for these seeds (median 3.7 % over 1000 seeds). A
+/// And the loop must be the realistic one: the perfect loop flies this circle at 1.3 %, the
+/// realistic one at 4.2 % and 4.7 % for these seeds (median 3.5 % over 1000 seeds). A
 /// "realistic" mode that fed the controller the true state would pass the 10 % bound and fails
-/// the lower bound of 1.5 %. (Ideal sensors through the FlightController's filters give 2.2 %:
+/// the lower bound of 1.5 %. (Ideal sensors through the FlightController's filters give 2.4 %:
 /// the filters' lag alone; the sensor models are checked in tests/sim_loop.rs.)
 #[test]
 fn realistic_circle_radial_error_within_10_percent() {
@@ -184,15 +186,21 @@ fn roll_step_transient_under_reading() {
 /// the global filters integrate earth-frame x and y. At yaw 0 they coincide; at a constant yaw
 /// of 45 degrees the acceleration must be rotated by the yaw first. The filter bank observes
 /// a realistic point-to-point flight at yaw 45 degrees (flown on the low-pass filter, 0.5 m
-/// steps that ask for up to 2 m/s^2): with the rotation the complementary and Kalman position
-/// estimates stay close to the truth through the steps; without it (4.33 and 4.34 as printed)
-/// their largest error is larger (in closed loop, flying on them, the error feeds back: see
-/// the summary of `cargo run --release --example thesis`).
+/// steps): with the rotation the complementary and Kalman position estimates stay close to the
+/// truth through the steps; without it (4.33 and 4.34 as printed) their largest error is
+/// larger (in closed loop, flying on them, the error feeds back: see the summary of
+/// `cargo run --release --example thesis`). The flight is only the filters' excitation: it is
+/// flown with a stiff 2.5 rad/s position loop without integral (`kp = 6.25`, `kd = 4.5`), so
+/// that the steps ask for up to 3 m/s^2 (the shipped 1.75 rad/s asks for 1.5 m/s^2, and the
+/// Kalman filter's error then grows by only 7 % without the rotation).
 #[test]
 fn global_filter_acceleration_needs_the_yaw_rotation() {
     let errors = |rotate: bool| -> [f64; 2] {
         let mut models = quad::sim::Models::experiments();
         models.bank.rotate_acceleration_by_yaw = rotate;
+        for p in [&mut models.flight.global.x, &mut models.flight.global.y] {
+            (p.kp, p.kd, p.ki) = (6.25, 4.5, 0.0);
+        }
         let mut s = Scenario::point_to_point(SimConfig::realistic(8), GlobalFilter::LowPass);
         if let quad::sim::Reference::Waypoints { yaw_rad, .. } = &mut s.reference {
             *yaw_rad = 45_f64.to_radians();
@@ -210,7 +218,7 @@ fn global_filter_acceleration_needs_the_yaw_rotation() {
     let printed = errors(false);
     eprintln!("largest error at yaw 45: rotated {good:?}, as printed {printed:?}");
     // Complementary: 6 cm with the rotation, 16 cm without (seed 8). The Kalman filter trusts
-    // the camera more (its gain follows sigma_z = 2.5 cm): 5.1 cm and 6.3 cm.
+    // the camera more (its gain follows sigma_z = 2.5 cm): 5.1 cm and 6.2 cm.
     assert!(printed[0] > 2.0 * good[0], "{printed:?} vs {good:?}");
     assert!(printed[1] > 1.1 * good[1], "{printed:?} vs {good:?}");
 }

@@ -57,7 +57,7 @@ fn realistic_hover_and_circle_never_diverge() {
     );
     assert!(radial.worst <= 10.0, "worst circle: {radial:?}");
     // The camera noise (2.5 cm on x) through the 0.1 s low-pass and the loop gives a median
-    // of 2.5 cm (worst 4.6 cm over the 1000 seeds); 8 cm, a third of the hull's radius, would
+    // of 1.7 cm (worst 4.0 cm over the 1000 seeds); 8 cm, a third of the hull's radius, would
     // be a hover visibly wandering off its point.
     assert!(hover.stats["hover_rms_position_error_m"].worst <= 0.08);
 }

@@ -202,11 +202,14 @@ impl Models {
     /// - attitude set points clamped at 20 degrees instead of the driver's 12: the thesis flies
     ///   15 degree roll and pitch steps (figures 5.10, 5.12).
     ///
-    /// The gains are the shipped ones, which were tuned here in the perfect loop as the thesis
-    /// did (section 5.1): no integral on height (quad-control's `LocalConfig::ardrone`) and a
-    /// 2.5 rad/s, damping 0.9 position loop without integral (`GlobalConfig::ardrone`), as
-    /// thesis 4.1 argues ("for constant position target tracking with force as control input,
-    /// integral term is usually not necessary").
+    /// The gains are the shipped ones: the thesis prints none, and its claims (the 2 % perfect
+    /// circle, the 2 s height steps, the 10 % realistic circle) hold with quad-control's
+    /// defaults, integrators included: the height integrator of `LocalConfig::ardrone` (within
+    /// 5 cm) and the position loop of `GlobalConfig::ardrone` (1.75 rad/s, damping 0.8,
+    /// `ki = 0.05 wn^3` within 0.1 m). Thesis 4.1 finds an integral "usually not necessary,
+    /// or much less compared to the other terms": with the integrators held inside their bands
+    /// no `ki = 0` is needed to reproduce the experiments (a full-time position integral
+    /// would be: it flies the circle wide by `ki kd / kp^2`, see `GlobalConfig::ardrone`).
     pub fn experiments() -> Self {
         let mut m = Self::family_defaults();
         m.flight.climb_rate_m_s = 5.0;

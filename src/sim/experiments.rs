@@ -783,11 +783,12 @@ pub fn circle(seed: u64) -> Result<ExperimentOutput, SimError> {
 /// The shipped defaults against the experiments' models ([`super::Models::family_defaults`]
 /// against [`super::Models::experiments`]), reported (no claim). The gains are the same: the
 /// perfect circle flown with the family's defaults (rows `perfect, family defaults`) equals the
-/// experiments' perfect circle, and would show a change of the shipped gains. The experiments
-/// open two of the driver's safety limits, which only the FlightController applies (realistic
-/// mode): the 0.5 / 0.3 m/s height slew and the 12 degree tilt clamp. The realistic height
-/// steps and roll step (seed `seed`, as the experiments' realistic runs) flown with them show
-/// what they cost on the thesis' stepped references (rows `realistic, family defaults`).
+/// experiments' perfect circle, and would show a change of the shipped gains or a gain
+/// override in the experiments. The experiments open two of the driver's safety limits, which
+/// only the FlightController applies (realistic mode): the 0.5 / 0.3 m/s height slew and the
+/// 12 degree tilt clamp. The realistic height steps and roll step (seed `seed`, as the
+/// experiments' realistic runs) flown with them show what they cost on the thesis' stepped
+/// references (rows `realistic, family defaults`).
 pub fn family_defaults_check(seed: u64) -> Result<ExperimentOutput, SimError> {
     let mut out = ExperimentOutput::default();
     let models = super::Models::family_defaults();

@@ -39,9 +39,11 @@ impl GlobalConfig {
     ///
     /// - Bandwidth: the derivative acts on the filtered velocity (tau 0.1 s), behind the
     ///   attitude loop (12 rad/s) and the 25 Hz fixes. On that loop the least damped
-    ///   closed-loop mode has damping 0.26 at 1.75 rad/s (linearised), against 0.16 at 2.0 and
-    ///   0.03 at 2.5 rad/s, which keeps swinging (3 cm, 3 degrees, 1.3 s period). The test
-    ///   `flight` asserts that the position hold comes to rest.
+    ///   closed-loop mode has damping 0.26 at 1.75 rad/s, against 0.16 at 2.0 and 0.03 at
+    ///   2.5 rad/s, which keeps swinging (3 cm, 3 degrees, 1.3 s period); linearised with the
+    ///   attitude loop as a 12 rad/s, 0.8 second-order lag, the high-pass attitude estimate
+    ///   (tau 2 s), both filters and half a fix period of delay. The test `flight` asserts
+    ///   that the position hold comes to rest.
     /// - Tracking: with `D` on the measured velocity the reference response is
     ///   `(kp s + ki) / (s^3 + kd s^2 + kp s + ki)`. Its gain below `wn` is
     ///   `1 - (kd^2 - 2 kp) w^2 / (2 kp^2) + ki kd / kp^2`: damping 0.8 keeps the first term

@@ -131,7 +131,7 @@ pub struct FlightConfig {
 impl FlightConfig {
     /// The thesis' AR.Drone 1: [`LocalConfig::ardrone`], [`GlobalConfig::ardrone`], the
     /// high-pass gyro integrator with tau = 2 s (the filter the thesis flew), the low-pass position
-    /// filter (tau_1 = 0.1 s, tau_2 = 0.3 s), 200 Hz samples, 25 Hz heights, dt accepted in
+    /// filter (tau_1 = 0.05 s, tau_2 = 0.1 s), 200 Hz samples, 25 Hz heights, dt accepted in
     /// [0.1 ms, 100 ms], 12 degree tilt and 0.4..6 m height set points (the driver's limits),
     /// spin-up at 255 counts ramping to hover in 1 s, climb 0.5 m/s, descent 0.3 m/s, landing
     /// cut-off 0.3 m, failsafe after 40 rejected samples (0.2 s) with 90 % hover thrust for

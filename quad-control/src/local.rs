@@ -152,12 +152,21 @@ impl LocalConfig {
         Ok(c)
     }
 
-    /// The AR.Drone 1 of the thesis with [`LocalDesign::default`] and rotor-speed mixing.
+    /// The AR.Drone 1 of the thesis with [`LocalDesign::default`] and rotor-speed mixing
+    /// ([`LocalConfig::design`]), integrators included.
+    ///
+    /// The height integrator (`ki = 0.1 wn^3 / G`, active within 5 cm of the set point) takes
+    /// over a constant thrust error: a drone 1.4 % heavier than the design (the thesis' drone
+    /// 2) sags 13 mm at most and is back within 0.6 mm after 10 s, where the proportional term
+    /// alone would leave `dm/m g / wn^2 = 15 mm` (test `closed_loop`). The band keeps it out
+    /// of a height step: a 0.5 m step settles into 1 cm in 1.53 s with 0.8 % overshoot.
     ///
     /// # Example
     /// ```
     /// use quad_control::LocalConfig;
-    /// assert!(LocalConfig::ardrone().validate().is_ok());
+    /// let c = LocalConfig::ardrone();
+    /// assert!(c.validate().is_ok());
+    /// assert!(c.height.ki > 0.0 && c.roll.ki > 0.0);
     /// ```
     #[must_use]
     pub fn ardrone() -> Self {

@@ -117,7 +117,7 @@ static void mix(ctl *c, float t, float r, float p, float y, float out[4], float 
 static void fill_output(const ctl *c, const float g[3], output *o) {
   for (int i = 0; i < 4; i++) {
     float w = c->motor[i], cnt = w > 0 ? clampf(c->cmin + (w - c->smin) * c->kcount, c->cmin, c->cmax) : 0.0f;
-    o->frac[i] = cnt / 511.0f; o->pwm[i] = (unsigned short)lrintf(cnt); o->speed[i] = w; o->lim[i] = c->lim[i];
+    o->frac[i] = cnt / 511.0f; o->pwm[i] = (unsigned short)(cnt + 0.5f); /* in 0..511: rounds half up, as the Rust step */ o->speed[i] = w; o->lim[i] = c->lim[i];
   }
   o->mode = c->mode; o->roll = c->roll; o->pitch = c->pitch; o->yaw = c->yaw;
   for (int i = 0; i < 3; i++) o->rate[i] = g[i];

@@ -903,7 +903,8 @@ impl FlightController {
             motor_fraction[i] = counts / f32::from(PWM_FULL_SCALE);
             // In 0..=511 by the clamp above, so adding one half and truncating rounds to nearest
             // (half up) without a call to `roundf`.
-            motor_pwm[i] = (counts + 0.5) as u16;
+            // (Through i32: one conversion instruction on ARM, whose saturation is Rust's.)
+            motor_pwm[i] = (counts + 0.5) as i32 as u16;
         }
         FlightOutput {
             motor_fraction,

@@ -10,7 +10,7 @@ use core::fmt;
 )]
 use num_traits::Float;
 
-use crate::util::{all_finite, bounded, clamp_f, clamp_ordered, max_f, min_f, wrap_pi};
+use crate::util::{BIG, all_finite, bounded, clamp_f, clamp_ordered, max_f, min_f, wrap_pi};
 
 /// Where the derivative term comes from.
 ///
@@ -373,8 +373,12 @@ impl Pid {
 
     /// The error term as the update computes it: wrapped (if configured) and saturated.
     #[inline(always)]
-    fn error(&self, input: &PidInput) -> f32 {
-        let mut e = bounded(input.setpoint - input.measurement);
+    fn error(&self, input: &PidInput, b: impl Fn(f32) -> f32) -> f32 {
+        // The difference of two finite values is finite or +-inf; `b` bounds it to BIG before
+        // the wrapping (whose remainder would make inf a NaN). The fast path passes the
+        // identity and checks instead that the difference is within BIG, where `bounded` is
+        // the identity (`Pid::update_checked`).
+        let mut e = b(input.setpoint - input.measurement);
         if self.config.wrap_error {
             e = wrap_pi(e);
         }
@@ -448,9 +452,11 @@ impl Pid {
         // makes the sum infinite or NaN), so one check covers all three stored values.
         // Only the simple channel's path is inlined, and it commits from registers: the general
         // law and the fallback are one out-of-line call that commits itself.
+        // The fast path skips bounding the error: within BIG (the common case by far) that is
+        // the identity, and outside it the general path below bounds it.
         if self.simple {
             let next = self.compute(input, |x| x, true);
-            if next.unlimited.is_finite() {
+            if next.unlimited.is_finite() && (input.setpoint - input.measurement).abs() <= BIG {
                 return self.commit(&next);
             }
         }
@@ -500,7 +506,11 @@ impl Pid {
     fn compute(&self, input: &PidInput, b: impl Fn(f32) -> f32, simple: bool) -> Step {
         let c = &self.config;
         let dt = input.dt_s;
-        let e = self.error(input);
+        let e = if simple {
+            self.error(input, |x| x)
+        } else {
+            self.error(input, bounded)
+        };
         let p = b(c.kp * e);
         let ff = b(input.feed_forward);
 
@@ -603,7 +613,7 @@ impl Pid {
         }
         let c = self.config;
         let output = clamp_ordered(output, c.output_min, c.output_max);
-        let e = self.error(input);
+        let e = self.error(input, bounded);
         let mut fresh = *self;
         fresh.initialized = false;
         let d = fresh.raw_derivative(input, e, bounded);

@@ -125,11 +125,12 @@ static void fill_output(const ctl *c, const float g[3], output *o) {
   o->fix_age = c->fix_age; o->fix_rejected = 0; o->rejected = c->rejected;
 }
 
-/* Not inlined into main (and not cloned with main's constants): the driver calls the step from
- * another translation unit with samples and set points the compiler cannot know, as the Rust
- * driver `examples/step_count.rs` hides them behind `black_box`. Inlined, gcc folds the
- * harness's constant dt and set points into the step (about 80 instructions fewer at -O2). */
-__attribute__((noinline, noclone)) static int step(ctl *c, const float g[3], const float acc[3], float h, int newh, float dt,
+/* Opaque to main (no inlining, cloning or other interprocedural use of main's constants):
+ * the driver calls the step from another translation unit with samples and set points the
+ * compiler cannot know, as the Rust driver `examples/step_count.rs` hides them behind
+ * `black_box`. Inlined, gcc folds the harness's constant dt and set points into the step
+ * (about 80 instructions fewer at -O2). */
+__attribute__((noipa)) static int step(ctl *c, const float g[3], const float acc[3], float h, int newh, float dt,
                 float sp_h, float sp_r, float sp_p, float sp_y, output *o) {
   if (!(dt >= 1e-4f && dt <= 0.1f)) { c->rejected++; return -1; }
   for (int i = 0; i < 3; i++) if (!(fabsf(g[i]) <= 100) || !(fabsf(acc[i]) <= 100)) { c->rejected++; return -1; }

@@ -91,7 +91,10 @@ impl PhysicalAllocator {
     ///
     /// # Errors
     /// [`MixError::InvalidLimits`] if the limits (or their squares) are out of range;
-    /// [`MixError::InvalidGeometry`] if the inverse allocation has non-finite entries.
+    /// [`MixError::InvalidGeometry`] if the inverse allocation has non-finite entries, or if
+    /// the wrench of rotors within the limits could overflow f32 (every entry of the
+    /// allocation matrix times four times the squared top speed must be finite, so that the
+    /// achieved wrench the allocator reports back to the PIDs always is).
     pub fn new(allocation: Allocation<f32>, limits: MotorLimits) -> Result<Self, MixError> {
         limits.validate()?;
         let squared = MotorLimits {
@@ -100,6 +103,13 @@ impl PhysicalAllocator {
         };
         squared.validate()?;
         let inverse = InverseEntries::of(&allocation).ok_or(MixError::InvalidGeometry)?;
+        let largest_entry = allocation
+            .matrix()
+            .iter()
+            .fold(0.0f32, |m, e| if e.abs() > m { e.abs() } else { m });
+        if !(largest_entry * 4.0 * squared.max).is_finite() {
+            return Err(MixError::InvalidGeometry);
+        }
         Ok(Self {
             allocation,
             limits,

@@ -584,7 +584,8 @@ impl Attitude {
         }
         match self {
             Attitude::HighPass(f) => zero(f),
-            Attitude::Complementary(f) => zero(f),
+            // As new: the next update starts at the accelerometer's angle.
+            Attitude::Complementary(f) => f.iter_mut().for_each(ComplementaryFilter::clear),
             Attitude::Kalman(f) => zero(f),
             Attitude::ArDrone(f) => zero(f),
         }
@@ -667,16 +668,16 @@ impl PositionFilter {
         Ok(())
     }
 
-    /// Back to the estimate of `new` (zero, with the configured initial uncertainty).
+    /// Back to the state of `new`: no fix seen (so the first fix after a reset starts the
+    /// filters, and is not differenced against a position of zero), the Kalman filter at zero
+    /// with its configured initial uncertainty.
     fn reset(&mut self) {
         let zero = PositionVelocity::default();
         match self {
-            PositionFilter::LowPass(f) => f.iter_mut().for_each(|f| {
-                let _ = f.reset(zero);
-            }),
-            PositionFilter::Complementary(f) => f.iter_mut().for_each(|f| {
-                let _ = f.reset(zero);
-            }),
+            PositionFilter::LowPass(f) => f.iter_mut().for_each(LowPassPositionFilter::clear),
+            PositionFilter::Complementary(f) => {
+                f.iter_mut().for_each(PositionComplementaryFilter::clear);
+            }
             PositionFilter::Kalman(f) => f.iter_mut().for_each(|f| {
                 let c = *f.config();
                 let _ = f.reset(zero, c.initial_position_std_m, c.initial_velocity_std_m_s);
@@ -987,9 +988,11 @@ impl FlightController {
         }
     }
 
-    /// The step, atomic: every check first; then the fallible estimator updates on copies of
-    /// the filters, committed together; then the loops, which cannot fail on checked inputs.
-    /// Returns whether a fix was dropped.
+    /// The step, atomic: every check first; then the fallible estimator updates: the height
+    /// regression on a copy, the attitude pair in place (itself atomic), the position filter
+    /// (atomic, the last one that can fail; if it does, the attitude pair is restored from a
+    /// copy made only when a usable fix came); then the commit and the loops, which cannot
+    /// fail on checked inputs. Returns whether a fix was dropped.
     fn try_step(
         &mut self,
         s: &ImuSample,
@@ -1061,7 +1064,9 @@ impl FlightController {
 
         // The attitude filters update in place (atomically); a copy to restore is kept only if
         // a position fix, which can still fail, comes with the sample.
-        let attitude_before = fix.map(|_| self.attitude);
+        let attitude_before = fix
+            .filter(|f| f.x_m.is_finite() && f.y_m.is_finite())
+            .map(|_| self.attitude);
         let attitude_rad = self
             .attitude
             .update([roll_rate, pitch_rate], [ax, ay, az], dt)
@@ -1270,5 +1275,34 @@ impl FlightController {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The attitude pair is atomic: a pitch filter that fails (its angle overflows) leaves the
+    /// roll filter, already updated, as it was.
+    #[test]
+    fn a_failing_pitch_filter_leaves_the_roll_filter_as_it_was() {
+        let f = HighPassGyroIntegrator::with_sample_period(2.0, 0.005).unwrap();
+        let mut attitude = Attitude::HighPass([f; 2]);
+        // A finite but huge pitch rate: the next one makes the bilinear sum `rate + previous`
+        // overflow.
+        attitude
+            .update([0.1, f32::MAX / 2.0], [0.0; 3], 0.005)
+            .unwrap();
+        let before = attitude;
+        let e = attitude.update([0.3, f32::MAX], [0.0; 3], 0.005);
+        assert_eq!(e, Err(EstimatorError::NonFiniteResult));
+        assert_eq!(attitude, before);
+        // The roll update alone succeeds (and changes the roll filter).
+        let Attitude::HighPass([mut roll, _]) = before else {
+            unreachable!()
+        };
+        let roll_before = roll;
+        assert!(roll.update(0.3, 0.005).is_ok());
+        assert_ne!(roll, roll_before);
     }
 }

@@ -709,7 +709,8 @@ impl LocalController {
             }
             Mixer::Physical(a) => a.allocate_finite(&demand),
         };
-        // The achieved channels are finite: the mixers' motor outputs lie within the limits.
+        // The achieved channels are finite: the mixers' motor outputs lie within the limits,
+        // and the physical allocator refuses geometries whose wrench there could overflow.
         if thrust.is_none() {
             self.height.report_achieved_finite(out.achieved.thrust / k);
         }

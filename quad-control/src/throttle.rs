@@ -19,14 +19,16 @@ pub(crate) fn tilt_floor(tilt_limit_rad: f32) -> f32 {
     tilt_limit_rad.clamp(0.0, 1.5).cos()
 }
 
-/// `cos(phi) cos(theta)` floored at `floor` (from [`tilt_floor`]); a NaN angle gives `floor`.
+/// `cos(phi) cos(theta)` floored at `floor` (from [`tilt_floor`]); a NaN angle gives `floor`,
+/// a NaN floor (a NaN tilt limit given to the public functions) leaves the share unfloored.
 #[inline]
 pub(crate) fn vertical_share_floored(roll_rad: f32, pitch_rad: f32, floor: f32) -> f32 {
-    floor_share(roll_rad.cos() * pitch_rad.cos(), floor)
+    let c = roll_rad.cos() * pitch_rad.cos();
+    if c.is_nan() { floor } else { c.max(floor) }
 }
 
-/// A vertical share `cos(phi) cos(theta)` floored at `floor`; NaN gives `floor` (one compare:
-/// it is false for NaN).
+/// A vertical share `cos(phi) cos(theta)` floored at a validated (finite, positive) `floor`;
+/// NaN gives `floor` (one compare: it is false for NaN). The controllers' hot path.
 #[inline]
 pub(crate) fn floor_share(vertical_share: f32, floor: f32) -> f32 {
     if vertical_share > floor {

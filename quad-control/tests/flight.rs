@@ -461,6 +461,47 @@ fn a_fix_the_position_filter_refuses_undoes_the_attitude_update() {
     }
 }
 
+/// `reset` brings back the state of `new` (for the filters without learned calibration: the
+/// high-pass and complementary attitude filters), caches included: the attitude's sines and
+/// cosines, the position estimate, the global loop.
+#[test]
+fn reset_is_new_again() {
+    for attitude_estimator in [
+        AttitudeEstimator::HighPass {
+            time_constant_s: 2.0,
+        },
+        AttitudeEstimator::Complementary {
+            time_constant_s: 0.5,
+        },
+    ] {
+        let config = FlightConfig {
+            attitude_estimator,
+            ..FlightConfig::ardrone()
+        };
+        let mut fc = FlightController::new(config).unwrap();
+        let mut sim = Sim::on_ground();
+        let sp = SetPoints {
+            height_m: 1.0,
+            position_m: Some([0.4, -0.3]),
+            ..SetPoints::default()
+        };
+        run(&mut fc, &mut sim, &sp, 3.0);
+        let est = fc.estimate();
+        assert!(est.roll_rad != 0.0 && est.position.x_m != 0.0, "{est:?}");
+        fc.reset();
+        let fresh = FlightController::new(config).unwrap();
+        assert_eq!(fc, fresh, "{attitude_estimator:?}");
+        // And so the next step too (the Euler rates use the cached sines and cosines).
+        let mut tilted = sim.sense();
+        tilted.gyro_rad_s = [0.3, -0.2, 0.1];
+        let (mut a, mut b) = (fc, fresh);
+        assert_eq!(
+            a.step(&tilted, &sp, sim.fix().as_ref()),
+            b.step(&tilted, &sp, sim.fix().as_ref())
+        );
+    }
+}
+
 /// Every scalar of the configuration is checked under its own name.
 #[test]
 fn invalid_flight_configs_are_named() {

@@ -219,3 +219,40 @@ fn yaw_is_cut_before_roll_and_pitch() {
     assert_eq!(out.limits.yaw, quad_control::Limit::Upper);
     assert_eq!(out.limits.roll, quad_control::Limit::Free);
 }
+
+/// A geometry whose wrench at the top speed would overflow f32 is refused: the achieved
+/// wrench the allocator reports back to the PIDs must be finite for every allowed speed.
+/// (With `b = 1e10`, the top speed 1e15 rad/s gives `4 b max^2 = 4e40`: infinite in f32.)
+#[test]
+fn a_geometry_whose_wrench_can_overflow_is_refused() {
+    let extreme = Allocation::new(1e10_f32, 1e9, 1.0).unwrap();
+    let limits = MotorLimits {
+        min: 9e14,
+        max: 1e15,
+    };
+    assert_eq!(
+        PhysicalAllocator::new(extreme, limits).unwrap_err(),
+        quad_control::MixError::InvalidGeometry
+    );
+    // The identified AR.Drone geometry at its limits is well inside.
+    let ardrone = Allocation::new(1.1317e-7_f32, 3.0039e-9, 0.2).unwrap();
+    let l = MotorLimits {
+        min: 1566.6,
+        max: 4261.0,
+    };
+    let a = PhysicalAllocator::new(ardrone, l).unwrap();
+    let out = a
+        .allocate(&ChannelCommand {
+            thrust: 1e30,
+            roll: -1e30,
+            pitch: 1e30,
+            yaw: 1e30,
+        })
+        .unwrap();
+    let w = out.achieved;
+    assert!(
+        [w.thrust, w.roll, w.pitch, w.yaw]
+            .iter()
+            .all(|v| v.is_finite())
+    );
+}

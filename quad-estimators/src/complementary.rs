@@ -114,6 +114,27 @@ impl ComplementaryFilter {
         Ok(())
     }
 
+    /// Forgets the state, as [`new`](Self::new) left it (time constant and any fixed sample
+    /// period kept): the next update starts at its accelerometer angle. [`reset`](Self::reset)
+    /// instead holds a given angle, from which the next update continues.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_estimators::ComplementaryFilter;
+    /// let fresh = ComplementaryFilter::with_sample_period(0.5, 0.005).unwrap();
+    /// let mut f = fresh;
+    /// f.step(0.1, 0.2).unwrap();
+    /// f.clear();
+    /// assert_eq!(f, fresh);
+    /// ```
+    pub fn clear(&mut self) {
+        self.angle = 0.0;
+        self.started = false;
+        self.rate_prev = None;
+        self.accel_prev = None;
+        self.dev = 0.0;
+    }
+
     fn coeffs(&self, dt: f32) -> FirstOrder {
         if dt == self.cached.period_s {
             self.cached.coeffs

@@ -436,6 +436,26 @@ impl LowPassPositionFilter {
         Ok(())
     }
 
+    /// Forgets the state, as [`new`](Self::new) left it (the time constants and any fixed
+    /// sample period are kept): the next update starts at its fix, with no velocity.
+    /// [`reset`](Self::reset) instead holds a given estimate, against which the next fix is
+    /// differenced.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_estimators::LowPassPositionFilter;
+    /// let fresh = LowPassPositionFilter::new(0.05, 0.1).unwrap();
+    /// let mut f = fresh;
+    /// f.update(2.0, 0.04).unwrap();
+    /// f.update(2.1, 0.04).unwrap();
+    /// f.clear();
+    /// assert_eq!(f, fresh);
+    /// ```
+    pub fn clear(&mut self) {
+        self.position.clear();
+        self.velocity.clear();
+    }
+
     /// Filters camera position `position_m` taken `dt_s` after the previous one.
     ///
     /// # Errors

@@ -214,6 +214,25 @@ impl PositionComplementaryFilter {
         Ok(())
     }
 
+    /// Forgets the state, as [`new`](Self::new) left it (the configuration and any fixed
+    /// sample period are kept): the next update starts at its fix. [`reset`](Self::reset)
+    /// instead holds a given estimate, against which the next fix is differenced.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_estimators::{PositionComplementaryConfig, PositionComplementaryFilter};
+    /// let fresh = PositionComplementaryFilter::new(PositionComplementaryConfig::default()).unwrap();
+    /// let mut f = fresh;
+    /// f.update(2.0, 0.1, 0.04).unwrap();
+    /// f.clear();
+    /// assert_eq!(f, fresh);
+    /// ```
+    pub fn clear(&mut self) {
+        self.pos = 0.0;
+        self.vel = 0.0;
+        self.prev = None;
+    }
+
     fn tustin(&self, dt: f32) -> Tustin {
         if dt == self.period_s {
             self.fixed

@@ -345,6 +345,9 @@ pub struct FlightOutput {
     pub mode: FlightMode,
     /// Estimates after this step.
     pub estimate: Estimate,
+    /// The set points the local loop flew in this step: exactly the [`LocalSetpoint`] the
+    /// height and attitude PIDs were given (see [`FlightController::reference`] for each mode).
+    pub reference: LocalSetpoint,
     /// Which mixer channels were limited in the last closed-loop step.
     pub limits: ChannelLimits,
     /// `true` if a position fix came with this sample but was not finite and was dropped (the
@@ -447,7 +450,6 @@ struct Settings {
     failsafe_thrust_fraction: f32,
     failsafe_descent_s: f32,
     fix_timeout_s: f32,
-    gravity_m_s2: f32,
     /// The motor map as `counts = command_min + (speed - speed_at_min) * counts_per_rad_s`
     /// within `command_min..=command_max`, derived once from [`MotorMap`] (whose checked
     /// functions validate on every call).
@@ -490,7 +492,6 @@ impl Settings {
             failsafe_thrust_fraction: c.failsafe_thrust_fraction,
             failsafe_descent_s: c.failsafe_descent_s,
             fix_timeout_s: c.fix_timeout_s,
-            gravity_m_s2: c.global.gravity_m_s2,
             command_min: m.command_min,
             command_max: m.command_max,
             speed_at_min_rad_s: lo,
@@ -754,8 +755,12 @@ pub struct FlightController {
     /// Its estimate, kept with every change of `position`.
     position_estimate: PositionEstimate,
     fix_age_s: f32,
-    tilt_reference: TiltReference,
-    height_reference_m: f32,
+    /// The set points the local loop flew in the last accepted step ([`FlightOutput::reference`]),
+    /// and the state they carry between steps: `height_m` is the slewed height reference;
+    /// `roll_rad` and `pitch_rad` hold the global loop's last tilt reference between position
+    /// fixes while a position set point is flown (one field for both, so that reporting the
+    /// flown set points costs no bytes: the controller stays under 1 KiB).
+    reference: LocalSetpoint,
     mode: FlightMode,
     /// Take-off ramp progress 0..1, or failsafe time elapsed (s).
     timer: f32,
@@ -809,8 +814,7 @@ impl FlightController {
             position,
             position_estimate: position.estimate(),
             fix_age_s: f32::INFINITY,
-            tilt_reference: TiltReference::default(),
-            height_reference_m: 0.0,
+            reference: LocalSetpoint::default(),
             mode: FlightMode::MotorsOff,
             timer: 0.0,
             rejected: 0,
@@ -837,8 +841,6 @@ impl FlightController {
         self.position.reset();
         self.position_estimate = self.position.estimate();
         self.fix_age_s = f32::INFINITY;
-        self.tilt_reference = TiltReference::default();
-        self.height_reference_m = 0.0;
         self.rejected = 0;
         self.failsafe_latched = false;
     }
@@ -868,6 +870,44 @@ impl FlightController {
             position: self.position_estimate,
             fix_age_s: self.fix_age_s,
         }
+    }
+
+    /// The set points the local loop flew in the last accepted step (also
+    /// [`FlightOutput::reference`]): the very [`LocalSetpoint`] passed to the height and
+    /// attitude loops, not a recomputation. Frames and signs as [`SetPoints`]; m and rad.
+    ///
+    /// | mode | `height_m` | `roll_rad`, `pitch_rad` | `yaw_rad` |
+    /// |---|---|---|---|
+    /// | [`FlightMode::MotorsOff`] | 0 | 0 | 0 (no loop runs: all zero, as [`LocalSetpoint::default`]) |
+    /// | [`FlightMode::TakeOff`] | the height estimate (the ramp flies the thrust; the height PID is held at the estimate) | as in flight, but zero with a position set point (the global loop runs only in flight) | the set point |
+    /// | [`FlightMode::Flying`], [`FlightMode::Landing`] | the slewed height reference (climb and descent rates; toward 0 when landing) | with a position set point, the global loop's tilt reference ([`TiltReference`], held between fixes, zero without a fresh fix); without one, the set points clamped to `max_tilt_setpoint_rad` | the set point |
+    /// | [`FlightMode::Failsafe`] | the last flown (the open-loop descent flies no set point; a rejected sample changes nothing) | the last flown | the last flown |
+    ///
+    /// A rejected sample leaves it as it was, so [`Rejected::output`] repeats it.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_control::{FlightConfig, FlightController, ImuSample, LocalSetpoint, SetPoints};
+    /// let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+    /// let level = ImuSample { accel_g: [0.0, 0.0, 1.0], height_m: 0.3, new_height: true,
+    ///                         dt_s: 0.005, ..ImuSample::default() };
+    /// // Motors off: no set point is flown.
+    /// let out = fc.step(&level, &SetPoints::default(), None).unwrap();
+    /// assert_eq!(out.reference, LocalSetpoint::default());
+    /// // Take-off with a 20 degree roll request: clamped to the 12 degree limit, height held at
+    /// // the estimate while the ramp runs.
+    /// let sp = SetPoints { height_m: 1.0, roll_rad: 20f32.to_radians(), yaw_rad: 0.5,
+    ///                      ..SetPoints::default() };
+    /// let out = fc.step(&level, &sp, None).unwrap();
+    /// assert_relative_eq!(out.reference.roll_rad, 12f32.to_radians());
+    /// assert_eq!(out.reference.height_m, 0.3);
+    /// assert_eq!(out.reference.yaw_rad, 0.5);
+    /// assert_eq!(fc.reference(), out.reference);
+    /// ```
+    #[must_use]
+    pub fn reference(&self) -> LocalSetpoint {
+        self.reference
     }
 
     /// The output for the current state (the last command and the current estimates).
@@ -911,6 +951,7 @@ impl FlightController {
             motor_speed_rad_s: self.motor_speed,
             mode: self.mode,
             estimate: self.estimate(),
+            reference: self.reference,
             limits: self.limits,
             fix_rejected,
             rejected_in_a_row: self.rejected,
@@ -922,6 +963,7 @@ impl FlightController {
         self.motor_speed = [0.0; 4];
         self.timer = 0.0;
         self.limits = ChannelLimits::default();
+        self.reference = LocalSetpoint::default();
         self.local.reset();
         self.global.reset();
         self.global_active = false;
@@ -1073,7 +1115,7 @@ impl FlightController {
         let mut fix_dt = None;
         if let Some(f) = fix {
             if f.x_m.is_finite() && f.y_m.is_finite() {
-                let g = c.gravity_m_s2;
+                let g = self.global.gravity_m_s2();
                 let [roll, pitch] = attitude_rad;
                 // 4.33/4.34 give the acceleration in the heading frame (forward, left); the
                 // position filters run in the earth frame, so rotate it by the yaw (the thesis
@@ -1115,25 +1157,36 @@ impl FlightController {
         self.fix_age_s = fix_age_s;
 
         // 4. The global loop at the rate of the fixes (its inputs are finite and checked: it
-        // cannot fail here).
+        // cannot fail here). Its tilt reference is held in `reference` between fixes; without
+        // a position set point `local_setpoint` overwrites it with the user's.
         if let (Some(dt_fix), Some([x, y]), FlightMode::Flying) = (fix_dt, sp.position_m, self.mode)
         {
             let pe = self.position_estimate;
-            self.tilt_reference = self
+            let TiltReference {
+                roll_rad,
+                pitch_rad,
+            } = self
                 .global
                 .update(x, y, &pe, self.yaw_rad, dt_fix)
                 .map_err(FlightError::Global)?;
+            self.reference.roll_rad = roll_rad;
+            self.reference.pitch_rad = pitch_rad;
             self.global_active = true;
         }
+        // Level while the global loop has no reference to hold: no position set point, a stale
+        // fix, not flying, or no fix yet since the position set point came (then `reference`
+        // still holds the user's set points of the last step).
         if sp.position_m.is_none()
             || self.fix_age_s > c.fix_timeout_s
             || self.mode != FlightMode::Flying
+            || !self.global_active
         {
             if sp.position_m.is_none() && self.global_active {
                 self.global.reset();
                 self.global_active = false;
             }
-            self.tilt_reference = TiltReference::default();
+            self.reference.roll_rad = 0.0;
+            self.reference.pitch_rad = 0.0;
         }
 
         // 5. Mode logic and the local loop (cannot fail on checked inputs).
@@ -1153,33 +1206,29 @@ impl FlightController {
         }
     }
 
-    fn local_setpoint(&self, sp: &SetPoints) -> LocalSetpoint {
-        let lim = self.config.max_tilt_setpoint_rad;
-        let (roll, pitch) = if sp.position_m.is_some() {
-            (self.tilt_reference.roll_rad, self.tilt_reference.pitch_rad)
-        } else {
-            (
-                clamp_ordered(sp.roll_rad, -lim, lim),
-                clamp_ordered(sp.pitch_rad, -lim, lim),
-            )
-        };
-        LocalSetpoint {
-            height_m: self.height_reference_m,
-            roll_rad: roll,
-            pitch_rad: pitch,
-            yaw_rad: sp.yaw_rad,
+    /// The set points the local loop flies in this step, stored in `reference` (whose height
+    /// the caller has set): the global loop's held tilt reference with a position set point,
+    /// else the user's clamped; the user's yaw.
+    #[inline(always)]
+    fn local_setpoint(&mut self, sp: &SetPoints) -> LocalSetpoint {
+        if sp.position_m.is_none() {
+            let lim = self.config.max_tilt_setpoint_rad;
+            self.reference.roll_rad = clamp_ordered(sp.roll_rad, -lim, lim);
+            self.reference.pitch_rad = clamp_ordered(sp.pitch_rad, -lim, lim);
         }
+        self.reference.yaw_rad = sp.yaw_rad;
+        self.reference
     }
 
     /// Moves the internal height reference toward `target` within the climb and descent rates.
     fn slew_height_reference(&mut self, target: f32, dt: f32) {
         let c = &self.config;
         let d = clamp_ordered(
-            target - self.height_reference_m,
+            target - self.reference.height_m,
             -c.descent_rate_m_s * dt,
             c.climb_rate_m_s * dt,
         );
-        self.height_reference_m += d;
+        self.reference.height_m += d;
     }
 
     fn run_modes(&mut self, sp: &SetPoints, dt: f32) -> Result<(), FlightError> {
@@ -1196,7 +1245,6 @@ impl FlightController {
                     self.mode = FlightMode::TakeOff;
                     self.timer = 0.0;
                     self.local.reset();
-                    self.height_reference_m = self.height_m;
                     return self.run_modes(sp, dt);
                 }
                 self.motor_speed = [0.0; 4];
@@ -1213,10 +1261,8 @@ impl FlightController {
                 // Attitude loops run; the thrust channel is the ramp. At the end the height
                 // PID is handed over at the ramp's value, so the switch to Flying does not jump.
                 let est = self.local_estimate();
-                let lsp = LocalSetpoint {
-                    height_m: est.height_m,
-                    ..self.local_setpoint(sp)
-                };
+                self.reference.height_m = est.height_m;
+                let lsp = self.local_setpoint(sp);
                 let k = self
                     .local
                     .tilt_for_share(self.attitude_trig.vertical_share());
@@ -1235,7 +1281,6 @@ impl FlightController {
                     self.local
                         .handover(&ramp, &lsp, &est, dt)
                         .map_err(local_err)?;
-                    self.height_reference_m = est.height_m;
                     self.mode = FlightMode::Flying;
                 }
             }
@@ -1244,7 +1289,7 @@ impl FlightController {
                     // Valid data again: land under closed-loop control, whatever the set point.
                     self.mode = FlightMode::Landing;
                     self.failsafe_latched = true;
-                    self.height_reference_m = self.height_m;
+                    self.reference.height_m = self.height_m;
                 }
                 if wants_flight && !self.failsafe_latched {
                     self.mode = FlightMode::Flying;

@@ -4,7 +4,7 @@
 
 use quad_control::{
     AttitudeEstimator, FlightConfig, FlightController, FlightError, FlightMode, FlightOutput,
-    ImuSample, PositionFix, SetPoints,
+    GlobalController, ImuSample, LocalSetpoint, PositionFix, SetPoints, TiltReference,
 };
 use quad_dynamics::{ArDrone, Input, Model, State};
 
@@ -183,6 +183,220 @@ fn holds_a_position_at_any_yaw() {
     assert!(tilt < 0.5f64.to_radians(), "tilt {tilt} rad");
 }
 
+/// With a position set point the step reports the global loop's tilt references as the roll
+/// and pitch it flew: bit for bit those of a second `GlobalController` fed with the reported
+/// position and yaw estimates at each fix (held between fixes, zero before the first fix after
+/// the set point came, even though the user's ignored roll and pitch are not zero).
+#[test]
+fn reports_the_global_loops_tilt_reference_with_a_position_set_point() {
+    let config = FlightConfig::ardrone();
+    let mut fc = FlightController::new(config).unwrap();
+    let mut sim = Sim::on_ground();
+    let yaw = 2.0f32;
+    let climb = SetPoints {
+        height_m: 1.0,
+        yaw_rad: yaw,
+        ..SetPoints::default()
+    };
+    run(&mut fc, &mut sim, &climb, 6.0);
+    // A user tilt the global loop overrides, flown for a few samples first, and the switch
+    // placed right after a fix so that the first samples with the position set point have
+    // none.
+    let tilted = SetPoints {
+        roll_rad: 0.05,
+        pitch_rad: -0.04,
+        ..climb
+    };
+    let out = run(&mut fc, &mut sim, &tilted, 0.05);
+    assert_eq!(
+        (out.reference.roll_rad, out.reference.pitch_rad),
+        (0.05, -0.04)
+    );
+    while sim.k % 8 != 5 {
+        run(&mut fc, &mut sim, &tilted, DT);
+    }
+    let target = [1.0f32, -0.5];
+    let go = SetPoints {
+        position_m: Some(target),
+        ..tilted
+    };
+    let mut mirror = GlobalController::new(config.global).unwrap();
+    let mut expected = TiltReference::default();
+    let (mut fixes, mut largest) = (0, 0.0f32);
+    for k in 0..(3.0 / DT) as usize {
+        let before = fc.output();
+        let fix = sim.fix();
+        let out = fc.step(&sim.sense(), &go, fix.as_ref()).unwrap();
+        sim.advance(&out);
+        assert_eq!(out.mode, FlightMode::Flying);
+        if fix.is_some() && before.mode == FlightMode::Flying {
+            let dt_fix = (before.estimate.fix_age_s + DT as f32).min(1.0);
+            expected = mirror
+                .update(
+                    target[0],
+                    target[1],
+                    &out.estimate.position,
+                    out.estimate.yaw_rad,
+                    dt_fix,
+                )
+                .unwrap();
+            fixes += 1;
+        }
+        if fixes == 0 {
+            assert_eq!(expected, TiltReference::default(), "sample {k}");
+        }
+        assert_eq!(
+            (out.reference.roll_rad, out.reference.pitch_rad),
+            (expected.roll_rad, expected.pitch_rad),
+            "sample {k}, {fixes} fixes"
+        );
+        assert_eq!(out.reference.yaw_rad, yaw);
+        assert_eq!(out.reference, fc.reference());
+        largest = largest.max(expected.roll_rad.abs().max(expected.pitch_rad.abs()));
+    }
+    println!(
+        "position set point 1.1 m away: largest tilt reference {largest:.4} rad, {fixes} fixes"
+    );
+    assert!(fixes > 70, "{fixes} fixes in 3 s at 25 Hz");
+    // Away from the target the loop tilts (here to its limit), never beyond it.
+    let limit = config.global.max_tilt_rad;
+    assert!(
+        largest > 0.5 * limit,
+        "largest tilt reference {largest} rad"
+    );
+    assert!(largest <= limit, "largest tilt reference {largest} rad");
+
+    // The position set point dropped: the user's set points again, clamped.
+    let back = SetPoints {
+        roll_rad: 0.5,
+        pitch_rad: -0.01,
+        ..climb
+    };
+    let out = fc.step(&sim.sense(), &back, None).unwrap();
+    assert_eq!(out.reference.roll_rad, config.max_tilt_setpoint_rad);
+    assert_eq!(out.reference.pitch_rad, -0.01);
+}
+
+/// Without a position set point the step reports the user's roll and pitch clamped to the tilt
+/// limit; the height reference is the estimate during take-off, then slews at the climb and
+/// descent rates; motors off report zero.
+#[test]
+fn reports_the_clamped_user_set_points_and_the_slewed_height_reference() {
+    let config = FlightConfig::ardrone();
+    let mut fc = FlightController::new(config).unwrap();
+    let mut sim = Sim::on_ground();
+    let off = run(
+        &mut fc,
+        &mut sim,
+        &SetPoints {
+            yaw_rad: 0.7,
+            ..SetPoints::default()
+        },
+        0.1,
+    );
+    assert_eq!(off.mode, FlightMode::MotorsOff);
+    assert_eq!(off.reference, LocalSetpoint::default());
+
+    // Take-off: the height PID is held at the estimate; a position set point gives level.
+    let sp = SetPoints {
+        height_m: 1.0,
+        yaw_rad: 0.3,
+        position_m: Some([0.0, 0.0]),
+        ..SetPoints::default()
+    };
+    let mut takeoff_samples = 0;
+    for _ in 0..(6.0 / DT) as usize {
+        let fix = sim.fix();
+        let out = fc.step(&sim.sense(), &sp, fix.as_ref()).unwrap();
+        sim.advance(&out);
+        if out.mode == FlightMode::TakeOff {
+            takeoff_samples += 1;
+            assert_eq!(out.reference.height_m, out.estimate.height_m);
+            assert_eq!(
+                (out.reference.roll_rad, out.reference.pitch_rad),
+                (0.0, 0.0)
+            );
+            assert_eq!(out.reference.yaw_rad, 0.3);
+        }
+    }
+    assert!(
+        takeoff_samples > 150,
+        "{takeoff_samples} samples of take-off"
+    );
+    assert_eq!(fc.mode(), FlightMode::Flying);
+
+    // Clamped user set points (roll beyond the 12 degree limit, pitch beyond its negative).
+    let lim = config.max_tilt_setpoint_rad;
+    let tilt = SetPoints {
+        height_m: 1.0,
+        roll_rad: 0.5,
+        pitch_rad: -0.3,
+        yaw_rad: -0.2,
+        position_m: None,
+    };
+    let out = run(&mut fc, &mut sim, &tilt, DT);
+    assert_eq!(out.reference.roll_rad, lim);
+    assert_eq!(out.reference.pitch_rad, -lim);
+    assert_eq!(out.reference.yaw_rad, -0.2);
+    let inside = SetPoints {
+        roll_rad: 0.02,
+        pitch_rad: -0.03,
+        ..tilt
+    };
+    let out = run(&mut fc, &mut sim, &inside, DT);
+    assert_eq!(
+        (out.reference.roll_rad, out.reference.pitch_rad),
+        (0.02, -0.03)
+    );
+    let out = run(
+        &mut fc,
+        &mut sim,
+        &SetPoints {
+            yaw_rad: 0.0,
+            ..inside
+        },
+        2.0,
+    );
+    approx::assert_relative_eq!(out.reference.height_m, 1.0, epsilon = 1e-5);
+
+    // A height step up: the reference climbs at climb_rate_m_s, then holds the set point.
+    let up = SetPoints {
+        height_m: 2.0,
+        ..SetPoints::default()
+    };
+    let mut prev = out.reference.height_m;
+    let climb_step = config.climb_rate_m_s * DT as f32;
+    for k in 0..(2.5 / DT) as usize {
+        let out = run(&mut fc, &mut sim, &up, DT);
+        let h = out.reference.height_m;
+        let expected = (prev + climb_step).min(2.0);
+        approx::assert_relative_eq!(h, expected, epsilon = 1e-5);
+        if k == 100 {
+            // 0.5 s after the step: 0.25 m up, whatever the plant has done yet.
+            assert!(
+                (h - 1.0 - 101.0 * climb_step).abs() < 1e-4,
+                "height reference {h}"
+            );
+        }
+        prev = h;
+    }
+    assert_eq!(prev, 2.0);
+
+    // Landing: down at descent_rate_m_s toward 0, then motors off and all zero.
+    let land = SetPoints::default();
+    let out = run(&mut fc, &mut sim, &land, 1.0);
+    assert_eq!(out.mode, FlightMode::Landing);
+    let expected = 2.0 - 200.0 * config.descent_rate_m_s * DT as f32;
+    assert!(
+        (out.reference.height_m - expected).abs() < 1e-4,
+        "{}",
+        out.reference.height_m
+    );
+    let out = run(&mut fc, &mut sim, &land, 10.0);
+    assert_eq!(out.mode, FlightMode::MotorsOff);
+    assert_eq!(out.reference, LocalSetpoint::default());
+}
+
 /// A tilt bias is integrated away: a gyro bias of 0.5 degree/s on roll and pitch leaves the
 /// high-pass attitude estimate 1 degree off on each axis (tau 2 s times the bias), which the
 /// position loop's proportional term alone would hold 8 cm off the set point (`g tan(1 deg)
@@ -242,6 +456,10 @@ fn rejected_samples_keep_the_last_command_then_failsafe_then_off() {
         assert_eq!(r.output.motor_speed_rad_s, flying.motor_speed_rad_s);
         assert_eq!(r.output.rejected_in_a_row, k);
         assert_eq!(r.output.estimate, flying.estimate);
+        assert_eq!(
+            r.output.reference, flying.reference,
+            "the last flown set points"
+        );
     }
     // Nothing but the counter changed: a valid sample now gives exactly what it gives the
     // controller that never saw the rejected ones.
@@ -254,6 +472,8 @@ fn rejected_samples_keep_the_last_command_then_failsafe_then_off() {
 
     let r = fc.step(&bad, &sp, None).unwrap_err();
     assert_eq!(r.output.mode, FlightMode::Failsafe);
+    // The open-loop descent flies no set point: the last flown ones are reported.
+    assert_eq!(r.output.reference, flying.reference);
     let w = r.output.motor_speed_rad_s;
     assert!(w.iter().all(|&x| x == w[0]), "level descent command");
     assert!(w[0] < flying.motor_speed_rad_s.iter().copied().fold(0.0, f32::max));
@@ -280,6 +500,11 @@ fn rejected_samples_keep_the_last_command_then_failsafe_then_off() {
     }
     assert_eq!(last.mode, FlightMode::MotorsOff);
     assert_eq!(last.motor_pwm, [0; 4]);
+    assert_eq!(
+        last.reference,
+        LocalSetpoint::default(),
+        "motors off: no set point"
+    );
     // Valid data after the failsafe ran out: still off until the set point has been <= 0.
     let o = fc.step(&sim.sense(), &sp, None).unwrap();
     assert_eq!(o.mode, FlightMode::MotorsOff);

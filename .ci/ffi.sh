@@ -91,7 +91,7 @@ make -s -C examples/c all cxx BUILD="$BUILD/host" QUAD_LIB="$HOST_LIB"
 "$BUILD/host/driver_loop_cxx" examples/c/navlog.csv >"$BUILD/host/driver_loop_cxx.out"
 cmp "$BUILD/host/driver_loop.out" "$BUILD/host/driver_loop_cxx.out" \
     || die "the C++ build of the driver loop prints something else than the C build"
-tail -n 2 "$BUILD/host/driver_loop.out"
+tail -n 3 "$BUILD/host/driver_loop.out"
 
 step "host: driver loop commands equal the Rust FlightController's (same log)"
 "$HOST_TARGET_DIR/release/examples/replay_navlog" examples/c/navlog.csv "$BUILD/host/driver_loop.out"
@@ -151,7 +151,7 @@ else
         }' "$BUILD/host/driver_loop.out" "$BUILD/arm/driver_loop.out" \
         || die "ARM output differs from the host's beyond the tolerance"
 fi
-tail -n 2 "$BUILD/arm/driver_loop.out"
+tail -n 3 "$BUILD/arm/driver_loop.out"
 
 step "ARM: C struct layouts equal the host's"
 cc -std=c11 -Wall -Wextra -Wpedantic -Werror -Iinclude quad-ffi/tests/c/layout.c -o "$BUILD/host/layout"

@@ -501,7 +501,48 @@ typedef struct quad_estimate {
 } quad_estimate;
 
 /**
- * What the step gives: the four motor commands, the mode and the estimates.
+ * The set points the height and attitude loops flew in a step (`quad_output.reference`), for
+ * logging what the controller aimed at next to `quad_output.estimate`. SI units, the frames
+ * and signs of `quad_estimate`; never NaN or infinite.
+ *
+ * By the mode after the step:
+ * - `MOTORS_OFF`: all 0 (no loop runs).
+ * - `TAKE_OFF`: roll and pitch the set points clamped to `max_tilt_rad` (0 with
+ *   `position_hold`: the global loop flies only in `FLYING`), yaw the set point, height the
+ *   height estimate (the thrust is the ramp's).
+ * - `FLYING`, `LANDING`: roll and pitch with `position_hold` the global loop's references
+ *   (held between fixes; 0 before its first fix and with a fix older than `fix_timeout_s`),
+ *   else the set points clamped to `max_tilt_rad`; yaw the set point; height the reference
+ *   slewed toward the set point (toward 0 when landing) at `climb_rate_m_s` and
+ *   `descent_rate_m_s`.
+ * - `FAILSAFE`: the last flown (the open-loop descent flies none).
+ *
+ * A rejected step leaves it unchanged (it is part of the held output).
+ */
+typedef struct quad_reference {
+    /**
+     * Roll reference in rad, right side down +.
+     */
+    float roll_rad;
+    /**
+     * Pitch reference in rad, nose down +.
+     */
+    float pitch_rad;
+    /**
+     * Yaw reference in rad (absolute, as the set point gave it: not wrapped), counter-clockwise
+     * from above +.
+     */
+    float yaw_rad;
+    /**
+     * Height reference above ground in m (the set point's `height_cm` / 100 once the slew has
+     * reached it).
+     */
+    float height_m;
+} quad_reference;
+
+/**
+ * What the step gives: the four motor commands, the mode, the estimates and the references
+ * the loops flew.
  *
  * Motor order is the driver's: index 0 front-left, 1 front-right, 2 rear-right, 3 rear-left
  * (0 and 2 spin clockwise seen from above).
@@ -533,6 +574,11 @@ typedef struct quad_output {
      * Estimates after this step (unchanged on a rejected step).
      */
     struct quad_estimate estimate;
+    /**
+     * The set points the height and attitude loops flew in this step (unchanged on a rejected
+     * step; all zero with the motors off).
+     */
+    struct quad_reference reference;
 } quad_output;
 
 /**
@@ -721,9 +767,9 @@ enum quad_status quad_controller_kill(struct quad_controller *controller);
  * Updates the estimators (attitude, height and vertical speed, the position filter when `fix`
  * is not NULL), runs the mode logic (motors off, take-off ramp, flying, landing, failsafe),
  * the height, attitude and (with a position hold) position loops and the mixer, and writes the
- * four motor commands, the mode and the estimates to `*out`. Units in: accelerometer in G as
- * the driver reports it, gyro rad/s, height cm (`/ 100` to m), `dt_s` in s (a double,
- * converted to float).
+ * four motor commands, the mode, the estimates and the references the loops flew to `*out`.
+ * Units in: accelerometer in G as the driver reports it, gyro rad/s, height cm (`/ 100` to m),
+ * `dt_s` in s (a double, converted to float); out: SI (`reference.height_m` in m).
  *
  * Arguments: `sample` and `setpoint` are required; `fix` is optional (NULL = no camera fix in
  * this sample); `out` is required.

@@ -91,6 +91,7 @@ int main(int argc, char **argv) {
     quad_controller *controller = NULL;
     navlog_row row;
     quad_output out;
+    quad_reference flown = {0.0f, 0.0f, 0.0f, 0.0f};
     long line_no = 0, samples = 0, rejected = 0, warned = 0;
     unsigned pwm_min = QUAD_PWM_MAX, pwm_max = 0;
     double pwm_sum = 0.0;
@@ -123,6 +124,9 @@ int main(int argc, char **argv) {
             ++warned; /* set point clamped, or camera fix dropped */
         }
         motorboard_send(samples, status, &out);
+        if (out.mode == QUAD_MODE_FLYING) {
+            flown = out.reference; /* the set points the loops flew: log next to the estimate */
+        }
         for (m = 0; m < 4; ++m) {
             pwm_min = out.pwm[m] < pwm_min ? out.pwm[m] : pwm_min;
             pwm_max = out.pwm[m] > pwm_max ? out.pwm[m] : pwm_max;
@@ -147,6 +151,11 @@ int main(int argc, char **argv) {
            (double)out.estimate.yaw_rad, (double)out.estimate.height_m,
            (double)out.estimate.vertical_speed_m_s, (double)out.estimate.x_m,
            (double)out.estimate.y_m);
+    /* What the loops aimed at in the last closed-loop flying step (out.reference is zero once
+     * the motors are off). */
+    printf("# last flying reference: roll %.6f rad pitch %.6f rad yaw %.6f rad height %.4f m\n",
+           (double)flown.roll_rad, (double)flown.pitch_rad, (double)flown.yaw_rad,
+           (double)flown.height_m);
     quad_controller_free(controller);
     return 0;
 }

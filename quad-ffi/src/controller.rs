@@ -321,9 +321,9 @@ unsafe fn step_raw(
 /// Updates the estimators (attitude, height and vertical speed, the position filter when `fix`
 /// is not NULL), runs the mode logic (motors off, take-off ramp, flying, landing, failsafe),
 /// the height, attitude and (with a position hold) position loops and the mixer, and writes the
-/// four motor commands, the mode and the estimates to `*out`. Units in: accelerometer in G as
-/// the driver reports it, gyro rad/s, height cm (`/ 100` to m), `dt_s` in s (a double,
-/// converted to float).
+/// four motor commands, the mode, the estimates and the references the loops flew to `*out`.
+/// Units in: accelerometer in G as the driver reports it, gyro rad/s, height cm (`/ 100` to m),
+/// `dt_s` in s (a double, converted to float); out: SI (`reference.height_m` in m).
 ///
 /// Arguments: `sample` and `setpoint` are required; `fix` is optional (NULL = no camera fix in
 /// this sample); `out` is required.

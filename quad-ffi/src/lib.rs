@@ -28,6 +28,6 @@ pub use controller::{
 };
 pub use status::{QuadStatus, quad_status_str};
 pub use types::{
-    QUAD_G_M_S2, QUAD_PWM_MAX, QuadEstimate, QuadMode, QuadOutput, QuadPositionFix, QuadSample,
-    QuadSampleSi, QuadSetpoint, QuadSetpointSi,
+    QUAD_G_M_S2, QUAD_PWM_MAX, QuadEstimate, QuadMode, QuadOutput, QuadPositionFix, QuadReference,
+    QuadSample, QuadSampleSi, QuadSetpoint, QuadSetpointSi,
 };

@@ -4,7 +4,7 @@
 //! positive right side down, pitch positive nose down, yaw positive counter-clockwise seen from
 //! above (the AR.Drone 1 driver's "facing up is positive" convention, which is also quad's).
 
-use quad_control::{FlightMode, FlightOutput};
+use quad_control::{FlightMode, FlightOutput, LocalSetpoint};
 
 /// Standard gravity as the AR.Drone driver converts it: 1 G = 9.81 m/s^2.
 pub const QUAD_G_M_S2: f32 = 9.81;
@@ -210,7 +210,51 @@ pub struct QuadEstimate {
     pub fix_age_s: f32,
 }
 
-/// What the step gives: the four motor commands, the mode and the estimates.
+/// The set points the height and attitude loops flew in a step (`quad_output.reference`), for
+/// logging what the controller aimed at next to `quad_output.estimate`. SI units, the frames
+/// and signs of `quad_estimate`; never NaN or infinite.
+///
+/// By the mode after the step:
+/// - `MOTORS_OFF`: all 0 (no loop runs).
+/// - `TAKE_OFF`: roll and pitch the set points clamped to `max_tilt_rad` (0 with
+///   `position_hold`: the global loop flies only in `FLYING`), yaw the set point, height the
+///   height estimate (the thrust is the ramp's).
+/// - `FLYING`, `LANDING`: roll and pitch with `position_hold` the global loop's references
+///   (held between fixes; 0 before its first fix and with a fix older than `fix_timeout_s`),
+///   else the set points clamped to `max_tilt_rad`; yaw the set point; height the reference
+///   slewed toward the set point (toward 0 when landing) at `climb_rate_m_s` and
+///   `descent_rate_m_s`.
+/// - `FAILSAFE`: the last flown (the open-loop descent flies none).
+///
+/// A rejected step leaves it unchanged (it is part of the held output).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct QuadReference {
+    /// Roll reference in rad, right side down +.
+    pub roll_rad: f32,
+    /// Pitch reference in rad, nose down +.
+    pub pitch_rad: f32,
+    /// Yaw reference in rad (absolute, as the set point gave it: not wrapped), counter-clockwise
+    /// from above +.
+    pub yaw_rad: f32,
+    /// Height reference above ground in m (the set point's `height_cm` / 100 once the slew has
+    /// reached it).
+    pub height_m: f32,
+}
+
+impl QuadReference {
+    fn of(r: &LocalSetpoint) -> Self {
+        Self {
+            roll_rad: r.roll_rad,
+            pitch_rad: r.pitch_rad,
+            yaw_rad: r.yaw_rad,
+            height_m: r.height_m,
+        }
+    }
+}
+
+/// What the step gives: the four motor commands, the mode, the estimates and the references
+/// the loops flew.
 ///
 /// Motor order is the driver's: index 0 front-left, 1 front-right, 2 rear-right, 3 rear-left
 /// (0 and 2 spin clockwise seen from above).
@@ -231,6 +275,9 @@ pub struct QuadOutput {
     pub rejected_in_row: u32,
     /// Estimates after this step (unchanged on a rejected step).
     pub estimate: QuadEstimate,
+    /// The set points the height and attitude loops flew in this step (unchanged on a rejected
+    /// step; all zero with the motors off).
+    pub reference: QuadReference,
 }
 
 impl QuadOutput {
@@ -256,10 +303,11 @@ impl QuadOutput {
                 vy_m_s: e.position.vy_m_s,
                 fix_age_s: e.fix_age_s,
             },
+            reference: QuadReference::of(&o.reference),
         }
     }
 
-    /// Motors off, estimates zero (what the step writes when the controller pointer is NULL).
+    /// Motors off, estimates and references zero (what the step writes when the controller pointer is NULL).
     pub(crate) const OFF: Self = Self {
         motor: [0.0; 4],
         pwm: [0; 4],
@@ -278,6 +326,12 @@ impl QuadOutput {
             vx_m_s: 0.0,
             vy_m_s: 0.0,
             fix_age_s: f32::INFINITY,
+        },
+        reference: QuadReference {
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+            yaw_rad: 0.0,
+            height_m: 0.0,
         },
     };
 }

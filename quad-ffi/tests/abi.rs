@@ -395,6 +395,66 @@ fn non_finite_fix_is_dropped_and_the_sample_used() {
     assert_eq!(out.estimate.fix_age_s, 0.0);
 }
 
+/// `quad_output.reference` is the FlightController's flown set points, field by field in SI:
+/// zero with the motors off, the clamped set points and the height estimate during the take-off
+/// ramp, held on a rejected step, zero again after a kill.
+#[test]
+fn output_reports_the_flown_references() {
+    let config = QuadConfig::default();
+    let h = Handle::new();
+    let (_, off) = h.step(
+        &level(),
+        &QuadSetpoint {
+            yaw_rad: 0.4,
+            ..QuadSetpoint::default()
+        },
+        None,
+    );
+    assert_eq!(off.mode, QuadMode::MotorsOff);
+    assert_eq!(off.reference, QuadReference::default());
+
+    // Distinct values per field, the roll beyond the limit.
+    let sp = QuadSetpoint {
+        pitch_rad: 0.05,
+        roll_rad: -0.5,
+        yaw_rad: 0.4,
+        height_cm: 80.0,
+        ..QuadSetpoint::default()
+    };
+    let (status, out) = h.step(&level(), &sp, None);
+    assert_eq!(status, QuadStatus::SetpointClamped);
+    assert_eq!(out.mode, QuadMode::TakeOff);
+    assert_eq!(
+        out.reference,
+        QuadReference {
+            roll_rad: -config.max_tilt_rad,
+            pitch_rad: 0.05,
+            yaw_rad: 0.4,
+            height_m: out.estimate.height_m,
+        }
+    );
+    let r = h.snapshot().flight_controller().reference();
+    assert_eq!(
+        [r.roll_rad, r.pitch_rad, r.yaw_rad, r.height_m],
+        [
+            out.reference.roll_rad,
+            out.reference.pitch_rad,
+            out.reference.yaw_rad,
+            out.reference.height_m
+        ]
+    );
+    // Rejected: the held output, references included.
+    let mut bad = level();
+    bad.gx_rad_s = f32::NAN;
+    let (status, held) = h.step(&bad, &sp, None);
+    assert_eq!(status, QuadStatus::InvalidSample);
+    assert_eq!(held.reference, out.reference);
+    // SAFETY: live controller.
+    assert_eq!(unsafe { quad_controller_kill(h.0) }, QuadStatus::Ok);
+    let (_, off) = h.step(&level(), &QuadSetpoint::default(), None);
+    assert_eq!(off.reference, QuadReference::default());
+}
+
 #[test]
 fn out_of_range_setpoints_are_clamped_and_reported() {
     let config = QuadConfig::default();
@@ -806,4 +866,15 @@ fn struct_layouts_are_stable() {
     assert_eq!(size_of::<QuadStatus>(), 4);
     assert_eq!(offset_of!(QuadOutput, pwm), 16);
     assert_eq!(offset_of!(QuadOutput, mode), 40);
+    // The references were appended: every older field keeps its offset.
+    assert_eq!(offset_of!(QuadOutput, estimate), 48);
+    assert_eq!(
+        (size_of::<QuadReference>(), align_of::<QuadReference>()),
+        (16, 4)
+    );
+    assert_eq!(offset_of!(QuadOutput, reference), 100);
+    assert_eq!(
+        (size_of::<QuadOutput>(), align_of::<QuadOutput>()),
+        (116, 4)
+    );
 }

@@ -168,6 +168,18 @@ fn c_struct_layouts_equal_rust() {
             offset_of!(QuadEstimate, fix_age_s).to_string(),
         ),
         (
+            "quad_reference",
+            size(size_of::<QuadReference>(), align_of::<QuadReference>()),
+        ),
+        (
+            "quad_reference.yaw_rad",
+            offset_of!(QuadReference, yaw_rad).to_string(),
+        ),
+        (
+            "quad_reference.height_m",
+            offset_of!(QuadReference, height_m).to_string(),
+        ),
+        (
             "quad_output",
             size(size_of::<QuadOutput>(), align_of::<QuadOutput>()),
         ),
@@ -184,6 +196,10 @@ fn c_struct_layouts_equal_rust() {
         (
             "quad_output.estimate",
             offset_of!(QuadOutput, estimate).to_string(),
+        ),
+        (
+            "quad_output.reference",
+            offset_of!(QuadOutput, reference).to_string(),
         ),
         (
             "quad_status",

@@ -1,6 +1,6 @@
 //! Property: any sequence of finite samples and set points, through the exported step, yields
 //! motor commands within 0..1 and 0..511, never NaN, PWM the rounded fraction, and estimates
-//! that are never NaN.
+//! that are never NaN, references that are always finite.
 
 #![allow(unsafe_code, reason = "the tests call the C ABI")]
 
@@ -104,6 +104,14 @@ fn check(out: &QuadOutput) -> Result<(), TestCaseError> {
         e
     );
     prop_assert!(!e.fix_age_s.is_nan());
+    let r = &out.reference;
+    prop_assert!(
+        [r.roll_rad, r.pitch_rad, r.yaw_rad, r.height_m]
+            .iter()
+            .all(|v| v.is_finite()),
+        "non-finite reference {:?}",
+        r
+    );
     prop_assert!(
         out.motor_speed_rad_s
             .iter()

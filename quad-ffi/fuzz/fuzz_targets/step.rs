@@ -2,7 +2,7 @@
 //! position fixes (and, when the first byte says so, the configuration) is an arbitrary bit
 //! pattern, so NaN, infinities, subnormals and huge values all occur. Asserts, after every
 //! call: no crash, the documented status semantics, commands in 0..1 and 0..511 and never
-//! NaN, finite estimates, and a rejected step hands back exactly the held output.
+//! NaN, finite estimates and references, and a rejected step hands back exactly the held output.
 #![no_main]
 #![allow(unsafe_code, reason = "the fuzz target calls the C ABI")]
 
@@ -72,6 +72,10 @@ fn check_output(out: &QuadOutput) {
         "fix age {}",
         e.fix_age_s
     );
+    let r = &out.reference;
+    for v in [r.roll_rad, r.pitch_rad, r.yaw_rad, r.height_m] {
+        assert!(v.is_finite(), "non-finite reference {r:?}");
+    }
 }
 
 fuzz_target!(|data: &[u8]| {

@@ -38,12 +38,16 @@ int main(void) {
     FIELD(quad_estimate, body_rate_rad_s);
     FIELD(quad_estimate, height_m);
     FIELD(quad_estimate, fix_age_s);
+    SIZE(quad_reference);
+    FIELD(quad_reference, yaw_rad);
+    FIELD(quad_reference, height_m);
     SIZE(quad_output);
     FIELD(quad_output, pwm);
     FIELD(quad_output, motor_speed_rad_s);
     FIELD(quad_output, mode);
     FIELD(quad_output, rejected_in_row);
     FIELD(quad_output, estimate);
+    FIELD(quad_output, reference);
     SIZE(quad_status);
     SIZE(quad_mode);
     return 0;

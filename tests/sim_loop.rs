@@ -228,3 +228,36 @@ fn run_converts_to_a_flight_log() {
         assert!(m.iter().all(|c| (0.45..0.8).contains(c)), "{m:?}");
     }
 }
+
+/// With a position reference the recorded roll and pitch references are what the local loop
+/// flew, in both modes: the realistic run records the FlightController's reported tilt
+/// references (they were NaN before the step reported them). Flying 0.5 m along +x at yaw 0 the
+/// loop pitches nose down (positive) toward the new point, within the tilt limit.
+#[test]
+fn recorded_tilt_references_are_the_flown_ones_with_a_position_reference() {
+    for config in [SimConfig::perfect(), SimConfig::realistic(5)] {
+        let mut s = Scenario::point_to_point(config, GlobalFilter::LowPass);
+        s.duration_s = 4.0;
+        let run = simulate(&s).unwrap();
+        assert!(run.completed(), "{:?}", run.outcome);
+        let limit = Models::experiments().flight.global.max_tilt_rad;
+        let mut largest_pitch = 0.0f64;
+        for x in &run.samples {
+            let [roll, pitch, _] = x.ref_euler_rad;
+            assert!(roll.is_finite() && pitch.is_finite(), "t = {} s", x.t_s);
+            assert!(
+                roll.abs().max(pitch.abs()) <= f64::from(limit),
+                "t = {} s",
+                x.t_s
+            );
+            if x.t_s > 2.0 {
+                largest_pitch = largest_pitch.max(pitch);
+            }
+        }
+        println!(
+            "{:?}: largest pitch reference after the step {largest_pitch:.4} rad",
+            s.config.mode
+        );
+        assert!(largest_pitch > 0.02, "{largest_pitch} rad");
+    }
+}

@@ -887,10 +887,12 @@ impl Simulator {
                 self.est_position = [f64::from(e.position.x_m), f64::from(e.position.y_m)];
                 self.est_velocity = [f64::from(e.position.vx_m_s), f64::from(e.position.vy_m_s)];
                 if sp.position_m.is_some() {
-                    // The tilt references the global loop chose are not reported; record the
-                    // level ones as NaN rather than a wrong value.
-                    self.setpoint.roll_rad = f64::NAN;
-                    self.setpoint.pitch_rad = f64::NAN;
+                    // The roll and pitch the local loop flew: the global loop's tilt
+                    // references (zero before its first fix, in the take-off, with a stale
+                    // fix), as the step reports them. (Without a position set point the
+                    // scenario's own set points are recorded, as in the perfect mode.)
+                    self.setpoint.roll_rad = f64::from(out.reference.roll_rad);
+                    self.setpoint.pitch_rad = f64::from(out.reference.pitch_rad);
                 }
                 self.input = Input::MotorSpeedRadS(out.motor_speed_rad_s.map(f64::from));
             }

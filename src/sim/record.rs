@@ -24,7 +24,8 @@ pub struct Sample {
     pub body_rate_rad_s: [f64; 3],
     /// Reference: earth x, y (NaN without the global loop), height, m.
     pub ref_position_m: [f64; 3],
-    /// Reference roll, pitch (from the global loop when it is active), yaw, rad.
+    /// Reference roll, pitch (with a position reference: the global loop's tilt references, as
+    /// the local loop flew them, in every mode), yaw, rad.
     pub ref_euler_rad: [f64; 3],
     /// Fed-back estimate of earth x, y (NaN without the global loop) and height, m.
     pub est_position_m: [f64; 3],

@@ -8,7 +8,8 @@
  * gimbal guard, a finiteness check of each filter result (the estimators' NonFiniteResult),
  * the set-point clamps (tilt limit, height range), the mode check (flying / landing with the
  * landing cut-off), the fix-age clock, the per-channel limit flags of the mixer, and the whole
- * output record (PWM counts, fractions, speeds, mode, estimates, limits, rejected counter).
+ * output record (PWM counts, fractions, speeds, mode, estimates, limits, rejected counter, the
+ * set points flown).
  * It still leaves out what only configurability costs in Rust: the run-time choice of
  * estimator, derivative mode, derivative low-pass, anti-windup strategy and mixing (here fixed
  * at compile time), the overflow-safe fallback of the PID, and the bounding of mixer demands.
@@ -73,12 +74,14 @@ typedef struct {
   float href, hover, tiltcos, wmin, wmax, cmin, cmax, smin, kcount;
   float motor[4];
   float tilt_sp, hmin, hmax, cutoff, fix_age; int mode, rejected; int lim[4];
+  float ref[4]; /* the set points the loops flew: height, roll, pitch, yaw */
 } ctl;
 
 /* The output record of one step (FlightOutput). */
 typedef struct {
   float frac[4]; unsigned short pwm[4]; float speed[4]; int mode;
   float roll, pitch, yaw, rate[3], h, vz, pos[4], fix_age; int lim[4]; int fix_rejected; int rejected;
+  float ref[4];
 } output;
 
 enum { MOTORS_OFF, TAKE_OFF, FLYING, LANDING };
@@ -123,6 +126,7 @@ static void fill_output(const ctl *c, const float g[3], output *o) {
   for (int i = 0; i < 3; i++) o->rate[i] = g[i];
   o->h = c->h; o->vz = c->vz; for (int i = 0; i < 4; i++) o->pos[i] = 0.0f;
   o->fix_age = c->fix_age; o->fix_rejected = 0; o->rejected = c->rejected;
+  for (int i = 0; i < 4; i++) o->ref[i] = c->ref[i];
 }
 
 /* Opaque to main (no inlining, cloning or other interprocedural use of main's constants):
@@ -161,8 +165,10 @@ __attribute__((noipa)) static int step(ctl *c, const float g[3], const float acc
   if (sp_h > 0) { c->mode = FLYING; } else { c->mode = LANDING; target = 0.0f; }
   float d = clampf(target - c->href, -0.3f * dt, 0.5f * dt); c->href += d;
   if (c->mode == LANDING && c->h < c->cutoff) {
-    c->mode = MOTORS_OFF; for (int i = 0; i < 4; i++) c->motor[i] = 0.0f; fill_output(c, g, o); return 0; }
+    c->mode = MOTORS_OFF; for (int i = 0; i < 4; i++) { c->motor[i] = 0.0f; c->ref[i] = 0.0f; }
+    fill_output(c, g, o); return 0; }
   sp_r = clampf(sp_r, -c->tilt_sp, c->tilt_sp); sp_p = clampf(sp_p, -c->tilt_sp, c->tilt_sp);
+  c->ref[0] = c->href; c->ref[1] = sp_r; c->ref[2] = sp_p; c->ref[3] = sp_y;
   float u[4];
   u[0] = pid_update(&c->cfg[0], &c->st[0], c->href, c->h, c->vz, c->hover, dt);
   u[1] = pid_update(&c->cfg[1], &c->st[1], sp_r, c->roll, g[0], 0, dt);

@@ -598,6 +598,25 @@ fn physical_allocation_takes_off_and_hovers() {
     }
 }
 
+/// `a` and `b` give the same output for the next sample and are then equal: whatever `a` went
+/// through (rejections) left no trace but the rejected-sample counter, which an accepted
+/// sample clears.
+fn same_from_here(
+    mut a: FlightController,
+    mut b: FlightController,
+    sample: &ImuSample,
+    sp: &SetPoints,
+    fix: Option<PositionFix>,
+    label: AttitudeEstimator,
+) {
+    assert_eq!(
+        a.step(sample, sp, fix.as_ref()).unwrap(),
+        b.step(sample, sp, fix.as_ref()).unwrap(),
+        "{label:?}"
+    );
+    assert_eq!(a, b, "{label:?}");
+}
+
 /// Every attitude estimator: a rejected sample of each kind (NaN accelerometer, dt out of range,
 /// height beyond the sensor, infinite set point) changes nothing but the rejected-sample counter,
 /// so the next valid sample gives exactly what it gives a controller that never saw it, and the
@@ -626,14 +645,7 @@ fn a_rejected_sample_changes_nothing_for_every_estimator() {
         };
         let r = fc.step(&good, &bad_sp, None).unwrap_err();
         assert_eq!(r.error, FlightError::NonFiniteSetPoint);
-        let (mut a, mut b) = (fc, before);
-        let fix = sim.fix();
-        assert_eq!(
-            a.step(&good, &sp, fix.as_ref()).unwrap(),
-            b.step(&good, &sp, fix.as_ref()).unwrap(),
-            "{attitude_estimator:?}"
-        );
-        assert_eq!(a, b, "{attitude_estimator:?}");
+        same_from_here(fc, before, &good, &sp, sim.fix(), attitude_estimator);
     }
 }
 
@@ -664,14 +676,7 @@ fn a_fix_the_position_filter_refuses_undoes_the_attitude_update() {
             before.estimate(),
             "{attitude_estimator:?}"
         );
-        let (mut a, mut b) = (fc, before);
-        let fix = sim.fix();
-        assert_eq!(
-            a.step(&good, &sp, fix.as_ref()).unwrap(),
-            b.step(&good, &sp, fix.as_ref()).unwrap(),
-            "{attitude_estimator:?}"
-        );
-        assert_eq!(a, b, "{attitude_estimator:?}");
+        same_from_here(fc, before, &good, &sp, sim.fix(), attitude_estimator);
     }
 }
 

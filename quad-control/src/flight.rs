@@ -23,7 +23,7 @@ use crate::local::{
     LocalConfig, LocalController, LocalError, LocalEstimate, LocalSetpoint, MIN_FLYING_COMMAND,
 };
 use crate::mixer::{ChannelCommand, ChannelLimits};
-use crate::util::{all_finite, clamp_f, clamp_ordered, min_f, wrap_pi};
+use crate::util::{all_finite, clamp_f, clamp_ordered, wrap_pi};
 
 /// Largest accepted gyro rate magnitude, rad/s (the AR.Drone's gyro reads +-2000 deg/s = 35 rad/s).
 const MAX_GYRO_RAD_S: f32 = 100.0;
@@ -102,7 +102,8 @@ pub struct FlightConfig {
     pub height_min_m: f32,
     /// See `height_min_m`.
     pub height_max_m: f32,
-    /// Motor command map (counts 0..511 to motor shaft speed).
+    /// Motor command map (counts to motor shaft speed). Its command range must lie within the
+    /// PWM range `0..=PWM_FULL_SCALE` (0..511): a map reaching outside it is refused.
     pub motor_map: MotorMap<f32>,
     /// First command of the take-off ramp, counts (about 0xff for a reliable spin-up).
     pub spin_up_command: f32,
@@ -143,6 +144,8 @@ impl FlightConfig {
     /// assert!(FlightConfig::ardrone().validate().is_ok());
     /// ```
     #[must_use]
+    #[inline(never)]
+    #[cold]
     pub fn ardrone() -> Self {
         Self {
             local: LocalConfig::ardrone(),
@@ -178,12 +181,17 @@ impl FlightConfig {
     ///
     /// # Errors
     /// [`FlightError::InvalidConfig`] naming the field, or the nested error.
+    #[inline(never)]
+    #[cold]
     pub fn validate(&self) -> Result<(), FlightError> {
         self.local.validate().map_err(FlightError::Local)?;
         self.global.validate().map_err(FlightError::Global)?;
-        self.motor_map
-            .validate()
-            .map_err(|_| FlightError::InvalidConfig { field: "motor_map" })?;
+        let map = self.motor_map;
+        if map.validate().is_err()
+            || !(map.command_min >= 0.0 && map.command_max <= f32::from(PWM_FULL_SCALE))
+        {
+            return Err(FlightError::InvalidConfig { field: "motor_map" });
+        }
         let pos = |x: f32| x.is_finite() && x > 0.0;
         let bad = |field| Err(FlightError::InvalidConfig { field });
         let checks: [(bool, &'static str); 15] = [
@@ -451,8 +459,8 @@ struct Settings {
     failsafe_descent_s: f32,
     fix_timeout_s: f32,
     /// The motor map as `counts = command_min + (speed - speed_at_min) * counts_per_rad_s`
-    /// within `command_min..=command_max`, derived once from [`MotorMap`] (whose checked
-    /// functions validate on every call).
+    /// within `command_min..=command_max` (inside `0..=PWM_FULL_SCALE`, validated), derived
+    /// once from [`MotorMap`] (whose checked functions validate on every call).
     command_min: f32,
     command_max: f32,
     speed_at_min_rad_s: f32,
@@ -781,6 +789,8 @@ impl FlightController {
     /// # Errors
     /// As [`FlightConfig::validate`], and [`FlightError::Estimator`] for a rejected filter
     /// parameter.
+    #[inline(never)]
+    #[cold]
     pub fn new(config: FlightConfig) -> Result<Self, FlightError> {
         config.validate()?;
         let est = FlightError::Estimator;
@@ -926,17 +936,15 @@ impl FlightController {
         for i in 0..4 {
             let w = self.motor_speed[i];
             let c = &self.config;
-            // Motors off: 0; running: the motor map, clamped to its identified range (the
-            // mixer's limits keep the speed inside it anyway).
+            // Motors off: 0; running: the motor map, clamped to its command range, which lies
+            // in the PWM range (validated; the mixer's limits keep the speed inside it anyway,
+            // for a map consistent with them).
             // (Plain compares: the map's range is validated, and a NaN cannot occur.)
             let counts = if w > 0.0 {
-                min_f(
-                    clamp_f(
-                        c.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s,
-                        c.command_min,
-                        c.command_max,
-                    ),
-                    f32::from(PWM_FULL_SCALE),
+                clamp_f(
+                    c.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s,
+                    c.command_min,
+                    c.command_max,
                 )
             } else {
                 0.0

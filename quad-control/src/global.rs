@@ -71,6 +71,8 @@ impl GlobalConfig {
     /// assert!(c.validate().is_ok());
     /// ```
     #[must_use]
+    #[inline(never)]
+    #[cold]
     pub fn ardrone() -> Self {
         let wn = 1.75f32;
         let zeta = 0.8f32;
@@ -103,6 +105,8 @@ impl GlobalConfig {
     ///
     /// # Errors
     /// [`GlobalError::Pid`] or [`GlobalError::InvalidConfig`].
+    #[inline(never)]
+    #[cold]
     pub fn validate(&self) -> Result<(), GlobalError> {
         self.x.validate().map_err(GlobalError::Pid)?;
         self.y.validate().map_err(GlobalError::Pid)?;
@@ -221,6 +225,8 @@ impl GlobalController {
     ///
     /// # Errors
     /// As [`GlobalConfig::validate`].
+    #[inline(never)]
+    #[cold]
     pub fn new(config: GlobalConfig) -> Result<Self, GlobalError> {
         config.validate()?;
         Ok(Self {

@@ -169,6 +169,8 @@ impl LocalConfig {
     /// assert!(c.height.ki > 0.0 && c.roll.ki > 0.0);
     /// ```
     #[must_use]
+    #[inline(never)]
+    #[cold]
     pub fn ardrone() -> Self {
         match Self::design(&ArDrone::thesis(), &LocalDesign::default()) {
             Ok(c) => c,
@@ -275,6 +277,8 @@ impl LocalConfig {
     ///
     /// # Errors
     /// [`LocalError::Pid`], [`LocalError::Mix`] or [`LocalError::InvalidConfig`].
+    #[inline(never)]
+    #[cold]
     pub fn validate(&self) -> Result<(), LocalError> {
         for p in [&self.height, &self.roll, &self.pitch, &self.yaw] {
             p.validate().map_err(LocalError::Pid)?;
@@ -475,6 +479,8 @@ impl LocalController {
     ///
     /// # Errors
     /// As [`LocalConfig::validate`].
+    #[inline(never)]
+    #[cold]
     pub fn new(config: LocalConfig) -> Result<Self, LocalError> {
         config.validate()?;
         let (mixer, physical) = match config.mixing {

@@ -127,6 +127,8 @@ impl MotorLimits {
     ///
     /// # Errors
     /// [`MixError::InvalidLimits`].
+    #[inline(never)]
+    #[cold]
     pub fn validate(&self) -> Result<(), MixError> {
         let ok = self.min.is_finite()
             && self.max.is_finite()
@@ -330,7 +332,7 @@ impl RpmMixer {
 ///    (the spread is convex in `s_y`, so this is a minimum over motor pairs);
 /// 3. thrust: clamped to the interval that keeps every motor within the limits;
 /// 4. a final clamp removes f32 rounding beyond the limits.
-#[inline]
+#[inline(always)]
 pub(crate) fn prioritize(
     thrust: f32,
     rp: &[f32; 4],
@@ -355,25 +357,7 @@ pub(crate) fn prioritize(
     let (a, a_min, a_max) = if full_max - full_min <= range {
         (full, full_min, full_max)
     } else {
-        // Yaw beyond twice the range is infeasible anyway (a torque-only contribution has
-        // spread >= its largest magnitude); bounding it first keeps every difference finite.
-        let bound = 2.0 * range;
-        let m = yaw.iter().fold(0.0f32, |m, x| max_f(m, x.abs()));
-        let s = if m > bound { bound / m } else { 1.0 };
-        let yaw_b = map4(*yaw, |y| y * s);
-        let mut s_yaw = 1.0f32;
-        for (&yaw_i, &rp_i) in yaw_b.iter().zip(&rp_s) {
-            for (&yaw_j, &rp_j) in yaw_b.iter().zip(&rp_s) {
-                let slope = yaw_i - yaw_j;
-                let base = rp_i - rp_j;
-                if slope > 0.0 && base + slope > range {
-                    s_yaw = min_f(s_yaw, (range - base) / slope);
-                }
-            }
-        }
-        let s_yaw = clamp_f(s_yaw, 0.0, 1.0);
-        let a = map4(zip4(rp_s, yaw_b), |(r, y)| r + s_yaw * y);
-        (a, min4(&a), max4(&a))
+        fit_yaw(&rp_s, yaw, range)
     };
 
     // 3. Thrust.
@@ -385,6 +369,34 @@ pub(crate) fn prioritize(
         0.5 * (lo + hi)
     };
     map4(a, |x| clamp_f(t + x, limits.min, limits.max))
+}
+
+/// Step 2 of [`prioritize`] when roll, pitch and yaw do not fit together: the motors with the
+/// largest share of the yaw demand that fits beside the (already fitted) roll and pitch, and
+/// their smallest and largest value. Out of line and cold: the common case is that everything
+/// fits, so the flying step inlines only the test.
+#[cold]
+#[inline(never)]
+fn fit_yaw(rp_s: &[f32; 4], yaw: &[f32; 4], range: f32) -> ([f32; 4], f32, f32) {
+    // Yaw beyond twice the range is infeasible anyway (a torque-only contribution has
+    // spread >= its largest magnitude); bounding it first keeps every difference finite.
+    let bound = 2.0 * range;
+    let m = yaw.iter().fold(0.0f32, |m, x| max_f(m, x.abs()));
+    let s = if m > bound { bound / m } else { 1.0 };
+    let yaw_b = map4(*yaw, |y| y * s);
+    let mut s_yaw = 1.0f32;
+    for (&yaw_i, &rp_i) in yaw_b.iter().zip(rp_s) {
+        for (&yaw_j, &rp_j) in yaw_b.iter().zip(rp_s) {
+            let slope = yaw_i - yaw_j;
+            let base = rp_i - rp_j;
+            if slope > 0.0 && base + slope > range {
+                s_yaw = min_f(s_yaw, (range - base) / slope);
+            }
+        }
+    }
+    let s_yaw = clamp_f(s_yaw, 0.0, 1.0);
+    let a = map4(zip4(*rp_s, yaw_b), |(r, y)| r + s_yaw * y);
+    (a, min4(&a), max4(&a))
 }
 
 fn max4(v: &[f32; 4]) -> f32 {

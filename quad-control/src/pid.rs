@@ -129,6 +129,8 @@ impl PidConfig {
     ///
     /// # Errors
     /// [`PidError::InvalidConfig`] naming the first offending field.
+    #[inline(never)]
+    #[cold]
     pub fn validate(&self) -> Result<(), PidError> {
         let bad = |field: &'static str| Err(PidError::InvalidConfig { field });
         let gain_ok = |g: f32| g.is_finite() && g >= 0.0;
@@ -482,21 +484,21 @@ impl Pid {
     /// one that overflowed), so the fallback then follows as for any other.
     #[inline(never)]
     fn update_general(&mut self, input: PidInput) -> f32 {
-        // By value, as in `compute_bounded`: the simple path keeps its input in registers.
-        let mut next = self.compute(&input, |x| x, false);
+        // By value, as in `compute_general`: the simple path keeps its input in registers.
+        let mut next = self.compute_general(input, false);
         if !next.unlimited.is_finite() {
-            next = self.compute_bounded(input);
+            next = self.compute_general(input, true);
         }
         self.commit(&next)
     }
 
-    /// The overflow fallback of [`Pid::update_checked`], out of line so that the fast path
-    /// stays small enough to inline.
-    #[cold]
+    /// The general law, plain (`bound = false`) or with every term bounded to `f32::MAX / 8`
+    /// (`bound = true`, the overflow fallback of [`Pid::update_checked`]): one out-of-line copy
+    /// for both, so the fallback adds no code of its own.
     #[inline(never)]
-    fn compute_bounded(&self, input: PidInput) -> Step {
-        // By value: the input is only written to memory on this cold path.
-        self.compute(&input, bounded, false)
+    fn compute_general(&self, input: PidInput, bound: bool) -> Step {
+        // By value: the input is only written to memory on this path.
+        self.compute(&input, |x| if bound { bounded(x) } else { x }, false)
     }
 
     /// The control law. `simple` is `true` only for a configuration with [`is_simple`]; the

@@ -6,7 +6,7 @@ use quad_control::{
     AttitudeEstimator, FlightConfig, FlightController, FlightError, FlightMode, FlightOutput,
     GlobalController, ImuSample, LocalSetpoint, PositionFix, SetPoints, TiltReference,
 };
-use quad_dynamics::{ArDrone, Input, Model, State};
+use quad_dynamics::{ArDrone, Input, Model, MotorMap, State};
 
 const DT: f64 = 0.005;
 const G: f64 = 9.81;
@@ -751,4 +751,23 @@ fn invalid_flight_configs_are_named() {
         }),
         FlightError::InvalidConfig { field: "dt_max_s" }
     );
+    // A motor map whose command range reaches outside the 9-bit PWM range 0..511: the step's
+    // one clamp per motor keeps the counts in the map's range, which must be the PWM's too (a
+    // map from -200 would have made a negative count, and a wrapped u16 of it).
+    let map = |command_min: f32, command_max: f32| FlightConfig {
+        motor_map: MotorMap {
+            command_min,
+            command_max,
+            ..MotorMap::thesis()
+        },
+        ..base
+    };
+    for (lo, hi) in [(-200.0, 300.0), (56.0, 600.0), (-1.0, 512.0)] {
+        assert_eq!(
+            bad(map(lo, hi)),
+            FlightError::InvalidConfig { field: "motor_map" },
+            "{lo}..{hi}"
+        );
+    }
+    assert!(FlightController::new(map(0.0, 511.0)).is_ok());
 }

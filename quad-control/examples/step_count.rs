@@ -8,7 +8,8 @@
 //! ```
 //!
 //! Instructions per step = (total of the second run - total of the first) / 10000. The first
-//! argument is `high_pass`, `complementary`, `kalman` or `driver_kalman`.
+//! argument is `high_pass`, `complementary`, `kalman` or `driver_kalman`; the wall time per
+//! step of the counted loop goes to standard error, as the C reference prints its own.
 use core::hint::black_box;
 
 use quad_control::{AttitudeEstimator, FlightConfig, FlightController, ImuSample, SetPoints};
@@ -51,6 +52,7 @@ fn main() {
         let _ = fc.step(&samples[k % 64], &sp, None);
     }
     let mut sum = 0u32;
+    let start = std::time::Instant::now();
     for k in 0..n as usize {
         // The output is read where the step wrote it (as the C reference reads its `out`).
         if let Ok(out) = &fc.step(black_box(&samples[k % 64]), black_box(&sp), None) {
@@ -58,5 +60,8 @@ fn main() {
             black_box(out);
         }
     }
+    // The wall time of the counted loop, as the C reference prints its own.
+    let ns = start.elapsed().as_secs_f64() * 1e9 / f64::from(n.max(1));
+    eprintln!("{ns:.1} ns/step");
     println!("{name}: {:?} sum {sum}", fc.mode());
 }

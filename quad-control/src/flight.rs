@@ -1108,8 +1108,8 @@ impl FlightController {
         let mut vertical_speed = None;
         if s.new_height {
             let mut r = self.vertical_speed;
-            r.update(s.height_m).map_err(est)?;
-            vertical_speed = Some(r);
+            let derivative = r.update(s.height_m).map_err(est)?;
+            vertical_speed = Some((r, derivative));
         }
 
         // The attitude filters update in place (atomically); a copy to restore is kept only if
@@ -1161,9 +1161,9 @@ impl FlightController {
         self.attitude_trig = attitude_trig;
         self.yaw_rad = wrap_pi(self.yaw_rad + yaw_rate * dt);
         self.body_rate = s.gyro_rad_s;
-        if let Some(r) = vertical_speed {
+        if let Some((r, derivative)) = vertical_speed {
             self.vertical_speed = r;
-            if let Some(v) = r.derivative() {
+            if let Some(v) = derivative {
                 self.vertical_speed_m_s = v;
             }
             self.height_m = s.height_m;

@@ -179,16 +179,24 @@ impl<const N: usize> RegressionDerivative<N> {
 
     /// The current derivative estimate in units per second, `None` with fewer than two samples.
     pub fn derivative(&self) -> Option<f32> {
-        let n = self.count;
-        if n < 2 {
-            return None;
+        match self.count {
+            0 | 1 => None,
+            // A full window (every sample but the first N - 1): the same expression with the
+            // sample count a constant, so that its sums of x fold away.
+            n if n == N => Some(self.slope(N)),
+            n => Some(self.slope(n)),
         }
+    }
+
+    /// The least-squares slope of the `n >= 2` samples in the window, per second.
+    #[inline(always)]
+    fn slope(&self, n: usize) -> f32 {
         let nf = n as f32;
         let sum_x = nf * (nf - 1.0) / 2.0;
         // Σ (x - x̄)² = n (n² - 1) / 12 for x = 0..n.
         let sxx_c = nf * (nf * nf - 1.0) / 12.0;
         let sxy_c = self.sum_xy - sum_x * self.sum_y / nf;
-        Some(sxy_c / sxx_c / self.sample_period_s)
+        sxy_c / sxx_c / self.sample_period_s
     }
 
     /// Adds sample `y` and returns the derivative (units of `y` per second), `None` until two
@@ -199,13 +207,16 @@ impl<const N: usize> RegressionDerivative<N> {
     /// [`EstimatorError::NonFiniteResult`] if the sums overflow. The window is then unchanged.
     pub fn update(&mut self, y: f32) -> Result<Option<f32>, EstimatorError> {
         check_meas(y)?;
-        let mut next = *self;
-        next.push(y);
-        let d = next.derivative();
-        if !(next.sum_y.is_finite() && next.sum_xy.is_finite() && d.is_none_or(f32::is_finite)) {
+        // In place, with a copy to undo: the copy reads the window as it was (long since
+        // written), and only the rare failure reads it back. (Updating a copy and copying it
+        // back would load the fields just stored, in wider pieces than they were stored in.)
+        let before = *self;
+        self.push(y);
+        let d = self.derivative();
+        if !(self.sum_y.is_finite() && self.sum_xy.is_finite() && d.is_none_or(f32::is_finite)) {
+            *self = before;
             return Err(EstimatorError::NonFiniteResult);
         }
-        *self = next;
         Ok(d)
     }
 }

@@ -246,3 +246,51 @@ fn timed_regression_recovers_after_a_long_gap() {
         run::<5>(gap);
     }
 }
+
+proptest! {
+    #![proptest_config(cfg())]
+    /// An update the regression refuses (its sums or slope overflow) leaves the window exactly
+    /// as it was, whether the window is filling or full; an accepted one changes it. (`update`
+    /// works in place with a copy to undo: this is the undo.)
+    #[test]
+    fn a_refused_update_leaves_the_window_as_it_was(
+        ys in prop::collection::vec(prop_oneof![
+            -1e3f32..1e3,
+            Just(f32::MAX),
+            Just(-f32::MAX),
+            Just(f32::MAX / 2.0),
+        ], 1..12),
+    ) {
+        let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
+        for y in ys {
+            let before = d;
+            match d.update(y) {
+                // (The write position always moves on.)
+                Ok(_) => prop_assert_ne!(d, before, "accepted {} but nothing changed", y),
+                Err(e) => {
+                    prop_assert_eq!(e, quad_estimators::EstimatorError::NonFiniteResult);
+                    prop_assert_eq!(d, before);
+                }
+            }
+        }
+    }
+}
+
+/// The case above, spelled out: a full window of 1e37 then `f32::MAX` overflows the running
+/// sums, and the window that refused it still gives its old slope (of a constant: zero up to
+/// the rounding of sums of 1e37).
+#[test]
+fn an_overflowing_height_is_refused_without_a_trace() {
+    let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
+    for _ in 0..3 {
+        d.update(1e37).unwrap();
+    }
+    let before = d;
+    assert_eq!(
+        d.update(f32::MAX),
+        Err(quad_estimators::EstimatorError::NonFiniteResult)
+    );
+    assert_eq!(d, before);
+    assert_eq!(d.derivative(), before.derivative());
+    assert!(d.derivative().is_some());
+}

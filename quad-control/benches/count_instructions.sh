@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Instructions per FlightController::step, Rust against the hand-written C reference
-# (benches/reference_step.c), the numbers of quad-control/README.md "Numbers":
+# (benches/reference_step.c), the numbers of quad-control/README.md "Cost of one step":
 #
 #   x86-64: callgrind on the release build (opt-level 3) and on the C at gcc -O2 and -O3;
-#   ARMv7 Thumb-2 (the C ABI's ARM target, .ci/ffi.sh): the release and `firmware` (opt-level z) builds and the
-#   C at -O2, -O3 and -Os, run under qemu-arm with one instruction per translation block and
-#   the executed blocks logged (`-singlestep -d exec,nochain`): one log line per instruction.
+#   ARMv7 Thumb-2 (the C ABI's ARM target, .ci/ffi.sh): the release and `firmware` (the
+#   drone's: quad-control at opt-level 2, the estimators at z, fat LTO) builds and the C at
+#   -O2, -O3 and -Os, run under qemu-arm with one instruction per translation block and the
+#   executed blocks logged (`-singlestep -d exec,nochain`): one log line per instruction.
 #
 # Each count is (run of 2N steps - run of N steps) / N, so start-up and the take-off before the
 # counted steps cancel. Needs valgrind, gcc, and for ARM the packages .ci/ffi.sh installs

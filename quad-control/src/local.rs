@@ -727,8 +727,9 @@ impl LocalController {
     }
 
     /// [`LocalController::run_checked`] as a call, for the take-off ramp and the public
-    /// `update`: so that the flying step is its one inlined caller in a speed-optimised build
-    /// (a size-optimised build calls it from all three).
+    /// `update`: so that the flying step is its one inlined caller in the release build (the
+    /// `firmware` build, opt-level 2 with link-time optimisation, and any size-optimised one
+    /// call it from all three: inlining its 3.4 KB twice would not fit the budget).
     #[inline(never)]
     pub(crate) fn run_checked_outlined(
         &mut self,

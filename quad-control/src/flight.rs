@@ -1072,15 +1072,10 @@ impl FlightController {
                 FlightError::NonFiniteSample
             });
         }
-        let pos_sp = sp.position_m.unwrap_or([0.0, 0.0]);
-        if !all_finite(&[
-            sp.height_m,
-            sp.roll_rad,
-            sp.pitch_rad,
-            sp.yaw_rad,
-            pos_sp[0],
-            pos_sp[1],
-        ]) {
+        // (The position set point only when there is one: the common case checks four values.)
+        if !(all_finite(&[sp.height_m, sp.roll_rad, sp.pitch_rad, sp.yaw_rad])
+            && sp.position_m.is_none_or(|[x, y]| all_finite(&[x, y])))
+        {
             return Err(FlightError::NonFiniteSetPoint);
         }
         let dt = s.dt_s;

@@ -645,6 +645,15 @@ fn a_rejected_sample_changes_nothing_for_every_estimator() {
         };
         let r = fc.step(&good, &bad_sp, None).unwrap_err();
         assert_eq!(r.error, FlightError::NonFiniteSetPoint);
+        // The position set point is checked too (when there is one).
+        for position_m in [[f32::NAN, 0.0], [0.0, f32::NEG_INFINITY]] {
+            let bad_sp = SetPoints {
+                position_m: Some(position_m),
+                ..sp
+            };
+            let r = fc.step(&good, &bad_sp, sim.fix().as_ref()).unwrap_err();
+            assert_eq!(r.error, FlightError::NonFiniteSetPoint, "{position_m:?}");
+        }
         same_from_here(fc, before, &good, &sp, sim.fix(), attitude_estimator);
     }
 }

@@ -780,3 +780,54 @@ fn invalid_flight_configs_are_named() {
     }
     assert!(FlightController::new(map(0.0, 511.0)).is_ok());
 }
+
+/// The PWM counts lie in the motor map's command range (which lies in 0..511), and the top of
+/// it is reached at full speed: a drone climbing flat out (its altimeter stuck at 0.5 m under a
+/// 6 m set point) with the thesis map, with maps that end at 300 and start at 0, and with a map
+/// whose top speed (30,000 RPM) lies below the mixer's limit (40,690 RPM: the counts are
+/// clamped to the map's top).
+#[test]
+fn pwm_counts_stay_in_the_maps_range_and_reach_its_top() {
+    let thesis = MotorMap::thesis();
+    for (command_min, command_max, motor_rpm_at_max) in [
+        (56.0, 511.0, thesis.motor_rpm_at_max),
+        (0.0, 300.0, thesis.motor_rpm_at_max),
+        (0.0, 511.0, thesis.motor_rpm_at_max),
+        (56.0, 300.0, 30_000.0),
+    ] {
+        let config = FlightConfig {
+            motor_map: MotorMap {
+                command_min,
+                command_max,
+                motor_rpm_at_max,
+                ..thesis
+            },
+            ..FlightConfig::ardrone()
+        };
+        let mut fc = FlightController::new(config).unwrap();
+        let mut sim = Sim::on_ground();
+        let sp = SetPoints {
+            height_m: 6.0,
+            ..SetPoints::default()
+        };
+        let mut top = 0;
+        for k in 0..2000 {
+            let mut sample = sim.sense();
+            if k >= 1200 {
+                sample.height_m = 0.5;
+            }
+            let out = fc.step(&sample, &sp, None).unwrap();
+            for (&pwm, &fraction) in out.motor_pwm.iter().zip(&out.motor_fraction) {
+                assert!(
+                    f32::from(pwm) <= command_max,
+                    "{command_min}..{command_max}: pwm {pwm}"
+                );
+                assert!((0.0..=1.0).contains(&fraction));
+                assert!((fraction * 511.0 - f32::from(pwm)).abs() <= 0.5);
+                top = top.max(pwm);
+            }
+            sim.advance(&out);
+        }
+        assert_eq!(f32::from(top), command_max, "{command_min}..{command_max}");
+    }
+}

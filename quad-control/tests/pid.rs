@@ -343,3 +343,29 @@ fn invalid_configs_are_named() {
         }
     );
 }
+
+/// The overflow fallback bounds the terms only when the plain law overflowed: on the general
+/// (non-simple) path, a proportional term of 1e38 is returned as it is (the bounded law would
+/// cut it to `f32::MAX / 8`), and only a sum that overflows (`f32::MAX` plus a feed-forward of
+/// `f32::MAX`) is recomputed with each term bounded to `f32::MAX / 8`: their sum, exactly.
+#[test]
+fn the_general_law_bounds_its_terms_only_after_an_overflow() {
+    let c = PidConfig {
+        derivative: DerivativeMode::OnMeasurement,
+        kp: 1e38,
+        ..PidConfig::default()
+    };
+    let input = |feed_forward: f32| PidInput {
+        setpoint: 1.0,
+        measurement: 0.0,
+        rate: 0.0,
+        feed_forward,
+        dt_s: 0.01,
+    };
+    let mut pid = Pid::new(c).unwrap();
+    assert_eq!(pid.update(&input(0.0)), Ok(1e38));
+    let mut pid = Pid::new(PidConfig { kp: f32::MAX, ..c }).unwrap();
+    let big = f32::MAX / 8.0;
+    assert_eq!(pid.update(&input(f32::MAX)), Ok(big + big));
+    assert!(pid.integral().is_finite());
+}

@@ -103,7 +103,8 @@ cmp "$BUILD/host-san/driver_loop_san.out" "$BUILD/host/driver_loop.out" \
 
 step "ARM: staticlib for $ARM_TARGET with Debian's rustc (Thumb-2, profile firmware)"
 # The firmware build of quad-ffi/README.md: the root Cargo.toml's `firmware` profile (opt-level
-# z, fat LTO, one codegen unit, panics still unwind to the C boundary), the staticlib alone
+# z, quad-control and quad-ffi at 2, fat LTO, one codegen unit, panics still unwind to the C
+# boundary), the staticlib alone
 # (built together with the cdylib and rlib, the step is not proven unwind-free and std's panic
 # machinery stays linked). rustc warns that thumb-mode is an unstable target feature; the
 # result is ordinary ARMv7 Thumb-2 code interworking with the ARM-mode std.

@@ -1154,7 +1154,8 @@ impl FlightController {
         // Commit the estimators.
         self.attitude_rad = attitude_rad;
         self.attitude_trig = attitude_trig;
-        self.yaw_rad = wrap_pi(self.yaw_rad + yaw_rate * dt);
+        let yaw_rad = wrap_pi(self.yaw_rad + yaw_rate * dt);
+        self.yaw_rad = yaw_rad;
         self.body_rate = s.gyro_rad_s;
         if let Some((r, derivative)) = vertical_speed {
             self.vertical_speed = r;
@@ -1164,6 +1165,18 @@ impl FlightController {
             self.height_m = s.height_m;
         }
         self.fix_age_s = fix_age_s;
+        // The local loop's estimate, from the values just committed rather than read back from
+        // the fields (a read of the two angles as one piece right after their separate stores
+        // cannot be forwarded: see `local_setpoint`).
+        let [roll_rad, pitch_rad] = attitude_rad;
+        let est = LocalEstimate {
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+            body_rate_rad_s: s.gyro_rad_s,
+            height_m: self.height_m,
+            vertical_speed_m_s: self.vertical_speed_m_s,
+        };
 
         // 4. The global loop at the rate of the fixes (its inputs are finite and checked: it
         // cannot fail here). Its tilt reference is held in `reference` between fixes; without
@@ -1176,7 +1189,7 @@ impl FlightController {
                 pitch_rad,
             } = self
                 .global
-                .update(x, y, &pe, self.yaw_rad, dt_fix)
+                .update(x, y, &pe, yaw_rad, dt_fix)
                 .map_err(FlightError::Global)?;
             self.reference.roll_rad = roll_rad;
             self.reference.pitch_rad = pitch_rad;
@@ -1199,20 +1212,8 @@ impl FlightController {
         }
 
         // 5. Mode logic and the local loop (cannot fail on checked inputs).
-        self.run_modes(sp, dt)?;
+        self.run_modes(sp, dt, &est)?;
         Ok(fix_rejected)
-    }
-
-    fn local_estimate(&self) -> LocalEstimate {
-        let [roll_rad, pitch_rad] = self.attitude_rad;
-        LocalEstimate {
-            roll_rad,
-            pitch_rad,
-            yaw_rad: self.yaw_rad,
-            body_rate_rad_s: self.body_rate,
-            height_m: self.height_m,
-            vertical_speed_m_s: self.vertical_speed_m_s,
-        }
     }
 
     /// The set points the local loop flies in this step, stored in `reference` (whose height
@@ -1220,13 +1221,28 @@ impl FlightController {
     /// else the user's clamped; the user's yaw.
     #[inline(always)]
     fn local_setpoint(&mut self, sp: &SetPoints) -> LocalSetpoint {
-        if sp.position_m.is_none() {
+        // The fields are stored one by one and the value returned is built from the same
+        // values, not read back: reading `self.reference` right after storing its fields would
+        // load them in one wide piece, which the processor cannot forward from the fields'
+        // separate stores (a stall wherever the value is passed through memory).
+        let (roll_rad, pitch_rad) = if sp.position_m.is_none() {
             let lim = self.config.max_tilt_setpoint_rad;
-            self.reference.roll_rad = clamp_ordered(sp.roll_rad, -lim, lim);
-            self.reference.pitch_rad = clamp_ordered(sp.pitch_rad, -lim, lim);
-        }
+            (
+                clamp_ordered(sp.roll_rad, -lim, lim),
+                clamp_ordered(sp.pitch_rad, -lim, lim),
+            )
+        } else {
+            (self.reference.roll_rad, self.reference.pitch_rad)
+        };
+        self.reference.roll_rad = roll_rad;
+        self.reference.pitch_rad = pitch_rad;
         self.reference.yaw_rad = sp.yaw_rad;
-        self.reference
+        LocalSetpoint {
+            height_m: self.reference.height_m,
+            roll_rad,
+            pitch_rad,
+            yaw_rad: sp.yaw_rad,
+        }
     }
 
     /// Moves the internal height reference toward `target` within the climb and descent rates.
@@ -1240,7 +1256,13 @@ impl FlightController {
         self.reference.height_m += d;
     }
 
-    fn run_modes(&mut self, sp: &SetPoints, dt: f32) -> Result<(), FlightError> {
+    /// The mode logic and the local loop, flying `est` (the estimate this step committed).
+    fn run_modes(
+        &mut self,
+        sp: &SetPoints,
+        dt: f32,
+        est: &LocalEstimate,
+    ) -> Result<(), FlightError> {
         let c = self.config;
         let wants_flight = sp.height_m > 0.0;
         let target = clamp_ordered(sp.height_m, c.height_min_m, c.height_max_m);
@@ -1254,7 +1276,7 @@ impl FlightController {
                     self.mode = FlightMode::TakeOff;
                     self.timer = 0.0;
                     self.local.reset();
-                    return self.run_modes(sp, dt);
+                    return self.run_modes(sp, dt, est);
                 }
                 self.motor_speed = [0.0; 4];
             }
@@ -1269,7 +1291,6 @@ impl FlightController {
                 let w = start + (hover - start) * self.timer;
                 // Attitude loops run; the thrust channel is the ramp. At the end the height
                 // PID is handed over at the ramp's value, so the switch to Flying does not jump.
-                let est = self.local_estimate();
                 self.reference.height_m = est.height_m;
                 let lsp = self.local_setpoint(sp);
                 let k = self
@@ -1279,7 +1300,7 @@ impl FlightController {
                 // Checked inputs (see `try_step`), a finite ramp: the local step cannot fail.
                 let out = self
                     .local
-                    .run_checked_outlined(&lsp, &est, dt, k, Some(thrust));
+                    .run_checked_outlined(&lsp, est, dt, k, Some(thrust));
                 self.motor_speed = out.motors;
                 self.limits = out.limits;
                 let ramp = ChannelCommand {
@@ -1288,7 +1309,7 @@ impl FlightController {
                 };
                 if self.timer >= 1.0 {
                     self.local
-                        .handover(&ramp, &lsp, &est, dt)
+                        .handover(&ramp, &lsp, est, dt)
                         .map_err(local_err)?;
                     self.mode = FlightMode::Flying;
                 }
@@ -1311,13 +1332,12 @@ impl FlightController {
                         return Ok(());
                     }
                 }
-                let est = self.local_estimate();
                 let lsp = self.local_setpoint(sp);
                 // Checked inputs (see `try_step`): the local step cannot fail.
                 let k = self
                     .local
                     .tilt_for_share(self.attitude_trig.vertical_share());
-                let out = self.local.run_checked(&lsp, &est, dt, k, None);
+                let out = self.local.run_checked(&lsp, est, dt, k, None);
                 self.motor_speed = out.motors;
                 self.limits = out.limits;
             }

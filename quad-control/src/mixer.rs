@@ -306,7 +306,7 @@ impl RpmMixer {
     /// The mixing of `demand`, given as `d`: `demand` itself if every channel is known to be
     /// within [`DEMAND_BOUND`] (the local controller's PIDs with bounded output limits), else
     /// `demand.bounded()`. The limits compare the achieved channels with `demand`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn mix_bounded(&self, d: &ChannelCommand, demand: &ChannelCommand) -> MixOutput {
         let rp = map4(SIGNS, |(r, p, _)| {
             FRAC_1_SQRT_2 * (r * d.roll + p * d.pitch)

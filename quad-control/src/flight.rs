@@ -1167,9 +1167,9 @@ impl FlightController {
         self.fix_age_s = fix_age_s;
         // The local loop's estimate, from the values just committed rather than read back from
         // the fields (a read of the two angles as one piece right after their separate stores
-        // cannot be forwarded: see `local_setpoint`).
+        // can stall: see `local_setpoint`).
         let [roll_rad, pitch_rad] = attitude_rad;
-        let est = LocalEstimate {
+        let local_estimate = LocalEstimate {
             roll_rad,
             pitch_rad,
             yaw_rad,
@@ -1212,7 +1212,7 @@ impl FlightController {
         }
 
         // 5. Mode logic and the local loop (cannot fail on checked inputs).
-        self.run_modes(sp, dt, &est)?;
+        self.run_modes(sp, dt, &local_estimate)?;
         Ok(fix_rejected)
     }
 
@@ -1223,8 +1223,9 @@ impl FlightController {
     fn local_setpoint(&mut self, sp: &SetPoints) -> LocalSetpoint {
         // The fields are stored one by one and the value returned is built from the same
         // values, not read back: reading `self.reference` right after storing its fields would
-        // load them in one wide piece, which the processor cannot forward from the fields'
-        // separate stores (a stall wherever the value is passed through memory).
+        // load them in one wide piece, which x86-64 cores cannot forward from the fields'
+        // separate stores (a stall of the load wherever the value is passed through memory,
+        // as in a build that keeps the local loop a call).
         let (roll_rad, pitch_rad) = if sp.position_m.is_none() {
             let lim = self.config.max_tilt_setpoint_rad;
             (

@@ -373,8 +373,10 @@ pub(crate) fn prioritize(
 
 /// Step 2 of [`prioritize`] when roll, pitch and yaw do not fit together: the motors with the
 /// largest share of the yaw demand that fits beside the (already fitted) roll and pitch, and
-/// their smallest and largest value. Out of line and cold: the common case is that everything
-/// fits, so the flying step inlines only the test.
+/// their smallest and largest value. All values, `range` (the limits' `max - min`) among them,
+/// are in the mixer's domain ([`MotorLimits`]: rad/s, or (rad/s)^2 for the physical
+/// allocation). Out of line and cold: the common case is that everything fits, so the flying
+/// step inlines only the test.
 #[cold]
 #[inline(never)]
 fn fit_yaw(rp_s: &[f32; 4], yaw: &[f32; 4], range: f32) -> ([f32; 4], f32, f32) {

@@ -1038,11 +1038,11 @@ impl FlightController {
         }
     }
 
-    /// The step, atomic: every check first; then the fallible estimator updates: the height
-    /// regression on a copy, the attitude pair in place (itself atomic), the position filter
-    /// (atomic, the last one that can fail; if it does, the attitude pair is restored from a
-    /// copy made only when a usable fix came); then the commit and the loops, which cannot
-    /// fail on checked inputs. Returns whether a fix was dropped.
+    /// The step, atomic: every check first; then the fallible estimator updates, each atomic
+    /// itself and in place: the height regression (restored from a copy if a later one fails),
+    /// the attitude pair, the position filter (the last one that can fail; if it does, the
+    /// attitude pair is restored from a copy made only when a usable fix came); then the commit
+    /// and the loops, which cannot fail on checked inputs. Returns whether a fix was dropped.
     fn try_step(
         &mut self,
         s: &ImuSample,
@@ -1098,24 +1098,37 @@ impl FlightController {
         } else {
             (p, q, r)
         };
-        // 2. Height, on a copy committed below (before the attitude, so that only a position
-        // fix can fail after the attitude filters have been updated).
+        // 2. Height, in place (the regression's update is atomic itself), with a copy of the
+        // window as it was to restore if the attitude or the position filter fails below.
+        // (Updating a copy and storing it back would load the fields just stored, in wider
+        // pieces than they were stored in: a store-forwarding stall on every height sample.)
         let mut vertical_speed = None;
         if s.new_height {
-            let mut r = self.vertical_speed;
-            let derivative = r.update(s.height_m).map_err(est)?;
-            vertical_speed = Some((r, derivative));
+            let before = self.vertical_speed;
+            let derivative = self.vertical_speed.update(s.height_m).map_err(est)?;
+            vertical_speed = Some((before, derivative));
         }
+        let restore_height = |fc: &mut Self| {
+            if let Some((before, _)) = vertical_speed {
+                fc.vertical_speed = before;
+            }
+        };
 
         // The attitude filters update in place (atomically); a copy to restore is kept only if
         // a position fix, which can still fail, comes with the sample.
         let attitude_before = fix
             .filter(|f| f.x_m.is_finite() && f.y_m.is_finite())
             .map(|_| self.attitude);
-        let attitude_rad = self
+        let attitude_rad = match self
             .attitude
             .update([roll_rate, pitch_rate], [ax, ay, az], dt)
-            .map_err(est)?;
+        {
+            Ok(a) => a,
+            Err(e) => {
+                restore_height(self);
+                return Err(est(e));
+            }
+        };
         let attitude_trig = AttitudeTrig::of(attitude_rad);
 
         // 3. Position fix (the filter's update is atomic itself, and last of the fallible ones).
@@ -1141,6 +1154,7 @@ impl FlightController {
                     if let Some(a) = attitude_before {
                         self.attitude = a;
                     }
+                    restore_height(self);
                     return Err(est(e));
                 }
                 self.position_estimate = self.position.estimate();
@@ -1157,8 +1171,7 @@ impl FlightController {
         let yaw_rad = wrap_pi(self.yaw_rad + yaw_rate * dt);
         self.yaw_rad = yaw_rad;
         self.body_rate = s.gyro_rad_s;
-        if let Some((r, derivative)) = vertical_speed {
-            self.vertical_speed = r;
+        if let Some((_, derivative)) = vertical_speed {
             if let Some(v) = derivative {
                 self.vertical_speed_m_s = v;
             }

@@ -659,16 +659,20 @@ fn a_rejected_sample_changes_nothing_for_every_estimator() {
 }
 
 /// A position fix the position filter refuses (finite, but so far away that its velocity
-/// overflows) fails the step after the attitude filters have been updated: the step must undo
-/// them, so the controller is exactly as before but for the rejected-sample counter.
+/// overflows) fails the step after the height regression and the attitude filters have been
+/// updated: the step must undo both, so the controller is exactly as before but for the
+/// rejected-sample counter.
 #[test]
-fn a_fix_the_position_filter_refuses_undoes_the_attitude_update() {
+fn a_fix_the_position_filter_refuses_undoes_the_estimator_updates() {
     for attitude_estimator in every_attitude_estimator() {
         let (mut fc, mut sim, sp) = holding_a_position(attitude_estimator);
         run(&mut fc, &mut sim, &sp, 3.0);
         let mut good = sim.sense();
-        // A rotating drone, so that the attitude update changes both angles.
+        // A rotating drone, so that the attitude update changes both angles, and a new height,
+        // so that the regression window takes a sample.
         good.gyro_rad_s = [0.3, -0.2, 0.1];
+        good.new_height = true;
+        good.height_m += 0.05;
         let before = fc;
         let far = PositionFix {
             x_m: 3.0e38,

@@ -205,6 +205,9 @@ impl<const N: usize> RegressionDerivative<N> {
     /// # Errors
     /// [`EstimatorError::NonFiniteMeasurement`] if `y` is not finite;
     /// [`EstimatorError::NonFiniteResult`] if the sums overflow. The window is then unchanged.
+    // Always inlined: a flight step calls it on some samples only, and as a call it made the
+    // caller save registers around it on every sample (4 instructions of the x86-64 step).
+    #[inline(always)]
     pub fn update(&mut self, y: f32) -> Result<Option<f32>, EstimatorError> {
         check_meas(y)?;
         // In place, with a copy to undo: the copy reads the window as it was (long since

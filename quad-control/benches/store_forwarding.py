@@ -7,8 +7,9 @@ by one) waits until those stores reach the cache. This script runs a driver unde
 `valgrind --tool=lackey --trace-mem=yes` and lists, per instruction pair, the loads that
 overlap a store executed within WINDOW instructions before but are not contained in the
 youngest such store, for loads by the program's own code (valgrind loads a position-independent
-program at 0x108000 and the libraries from 0x4000000 on, which are left out; `addr2line -e
-BINARY ADDRESS-0x108000` names the source line).
+program at 0x108000 and the libraries from 0x4000000 on, which are left out: so the loads
+inside libm's `sincosf`, say, are not checked; `addr2line -e BINARY ADDRESS-0x108000` names the
+source line).
 
     cargo build --release -p quad-control --example step_count
     python3 quad-control/benches/store_forwarding.py target/release/examples/step_count high_pass 800
@@ -32,32 +33,40 @@ def main() -> None:
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     with tempfile.NamedTemporaryFile(suffix=".lackey") as log:
-        subprocess.run(
+        # The program's own output is not wanted (the drivers print their time per step);
+        # valgrind's complaints are, on failure.
+        run = subprocess.run(
             ["valgrind", "--tool=lackey", "--trace-mem=yes", f"--log-file={log.name}"]
             + sys.argv[1:],
-            check=True,
             stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
         )
-        hits, instructions, loads = scan(open(log.name))
+        if run.returncode != 0:
+            sys.exit(f"valgrind failed ({run.returncode}):\n{run.stderr}")
+        with open(log.name) as lines:
+            hits, distances, instructions, loads = scan(lines)
     print(f"instructions {instructions}, program loads {loads}, window {WINDOW} instructions")
-    for (ip, store_ip, size, store_size, distance), n in hits.most_common(20):
+    for (ip, store_ip, size, store_size), n in hits.most_common(20):
+        near, far = distances[(ip, store_ip, size, store_size)]
         print(
             f"load at {ip:#x} ({size} B) overlaps the store at {store_ip:#x} "
-            f"({store_size} B) {distance} instructions before, {n} times"
+            f"({store_size} B) {near} to {far} instructions before, {n} times"
         )
     if not hits:
         print("no load waits for a narrower store")
 
 
 def scan(lines):
-    """Counts (load ip, store ip, sizes, distance) of loads not covered by the youngest
-    overlapping store within WINDOW instructions."""
+    """Counts, per (load ip, store ip, load size, store size), the loads not covered by the
+    youngest overlapping store within WINDOW instructions, with the nearest and farthest
+    distance in instructions."""
     executed = 0
     ip = 0
     loads = 0
     stores = collections.deque()
     hits = collections.Counter()
+    distances = {}
     for line in lines:
         if line.startswith("I  "):
             executed += 1
@@ -75,11 +84,15 @@ def scan(lines):
             for when, s_address, s_size, s_ip in reversed(stores):
                 if s_address < address + size and address < s_address + s_size:
                     if not (s_address <= address and address + size <= s_address + s_size):
-                        hits[(ip, s_ip, size, s_size, executed - when)] += 1
+                        key = (ip, s_ip, size, s_size)
+                        hits[key] += 1
+                        d = executed - when
+                        near, far = distances.get(key, (d, d))
+                        distances[key] = (min(near, d), max(far, d))
                     break
         if kind in "SM":
             stores.append((executed, address, size, ip))
-    return hits, executed, loads
+    return hits, distances, executed, loads
 
 
 if __name__ == "__main__":

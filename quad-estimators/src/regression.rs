@@ -204,7 +204,12 @@ impl<const N: usize> RegressionDerivative<N> {
     ///
     /// # Errors
     /// [`EstimatorError::NonFiniteMeasurement`] if `y` is not finite;
-    /// [`EstimatorError::NonFiniteResult`] if the sums overflow. The window is then unchanged.
+    /// [`EstimatorError::NonFiniteResult`] if the sums or the derivative overflow. The window is
+    /// then unchanged: a refused sample does not enter it. So a window holding a sample of
+    /// extreme magnitude (accepted while it was alone, when there is no slope yet) refuses every
+    /// later sample whose slope with it overflows, until [`reset`](Self::reset) or
+    /// [`reset_to`](Self::reset_to) (test `a_window_holding_an_extreme_sample_refuses_until_reset`).
+    /// Physical signals are far from that: heights of 1e3 m at a period of 1e-30 s still fit.
     // Always inlined: a flight step calls it on some samples only, and as a call it made the
     // caller save registers around it on every sample (4 instructions of the x86-64 step).
     #[inline(always)]

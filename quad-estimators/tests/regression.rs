@@ -294,3 +294,20 @@ fn an_overflowing_height_is_refused_without_a_trace() {
     assert_eq!(d.derivative(), before.derivative());
     assert!(d.derivative().is_some());
 }
+
+/// A refused sample does not enter the window, so a first sample of extreme magnitude (accepted:
+/// alone it has no slope) makes every later slope with it overflow, and the window refuses
+/// them all (the documented behaviour of `update`) until a reset starts it over.
+#[test]
+fn a_window_holding_an_extreme_sample_refuses_until_reset() {
+    use quad_estimators::EstimatorError::NonFiniteResult;
+    let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
+    assert_eq!(d.update(3e38), Ok(None));
+    for y in [0.0, 1.0, -1.0] {
+        assert_eq!(d.update(y), Err(NonFiniteResult));
+        assert_eq!(d.len(), 1);
+    }
+    d.reset();
+    assert_eq!(d.update(0.0), Ok(None));
+    assert_relative_eq!(d.update(0.04).unwrap().unwrap(), 1.0, max_relative = 1e-6);
+}

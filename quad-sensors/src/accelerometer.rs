@@ -55,10 +55,10 @@ impl AccelerometerConfig {
             .try_for_each(|&s| non_negative(s, "noise_std_g"))?;
         let positive = |v: f32| v.is_finite() && v > 0.0;
         if self.range_g.is_some_and(|r| !positive(r)) {
-            return Err(SensorError::InvalidParameter("range_g"));
+            return Err(SensorError::InvalidParameter { name: "range_g" });
         }
         if self.lsb_g.is_some_and(|l| !positive(l)) {
-            return Err(SensorError::InvalidParameter("lsb_g"));
+            return Err(SensorError::InvalidParameter { name: "lsb_g" });
         }
         Ok(())
     }

@@ -59,7 +59,9 @@ impl AltimeterConfig {
         finite(self.offset_m, "offset_m")?;
         non_negative(self.noise_std_m, "noise_std_m")?;
         if !(self.max_range_m.is_finite() && self.max_range_m > self.threshold_m) {
-            return Err(SensorError::InvalidParameter("max_range_m"));
+            return Err(SensorError::InvalidParameter {
+                name: "max_range_m",
+            });
         }
         Ok(())
     }

@@ -11,7 +11,10 @@ pub enum SensorError {
     /// The sample rate is not finite and positive.
     InvalidRate,
     /// A parameter (named) is non-finite, or negative where it must not be.
-    InvalidParameter(&'static str),
+    InvalidParameter {
+        /// The parameter's name, as spelled in the constructor or configuration.
+        name: &'static str,
+    },
     /// An averaging time (bias instability's tau) is not finite and positive.
     InvalidAveragingTime,
     /// The time or a true value given to `sample` is not finite.
@@ -24,7 +27,7 @@ impl fmt::Display for SensorError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::InvalidRate => f.write_str("sample rate must be finite and positive"),
-            Self::InvalidParameter(name) => {
+            Self::InvalidParameter { name } => {
                 write!(f, "sensor parameter `{name}` is non-finite or out of range")
             }
             Self::InvalidAveragingTime => f.write_str("averaging time must be finite and positive"),
@@ -43,7 +46,7 @@ pub(crate) fn non_negative(value: f32, name: &'static str) -> Result<(), SensorE
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(SensorError::InvalidParameter(name))
+        Err(SensorError::InvalidParameter { name })
     }
 }
 
@@ -52,6 +55,6 @@ pub(crate) fn finite(value: f32, name: &'static str) -> Result<(), SensorError> 
     if value.is_finite() {
         Ok(())
     } else {
-        Err(SensorError::InvalidParameter(name))
+        Err(SensorError::InvalidParameter { name })
     }
 }

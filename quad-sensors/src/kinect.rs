@@ -28,7 +28,7 @@ impl KinectAxis {
         non_negative(self.noise_std_m, "noise_std_m")?;
         finite(self.min_m, "min_m")?;
         if !(self.max_m.is_finite() && self.max_m > self.min_m) {
-            return Err(SensorError::InvalidParameter("max_m"));
+            return Err(SensorError::InvalidParameter { name: "max_m" });
         }
         Ok(())
     }

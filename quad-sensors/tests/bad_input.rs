@@ -174,7 +174,7 @@ fn sensors_reject_bad_configurations() {
     };
     assert!(matches!(
         axis.validate(),
-        Err(SensorError::InvalidParameter(_))
+        Err(SensorError::InvalidParameter { .. })
     ));
     assert_eq!(axis.per_sample(-0.1), Err(SensorError::InvalidRate));
     let a = AltimeterConfig {
@@ -183,13 +183,15 @@ fn sensors_reject_bad_configurations() {
     };
     assert!(matches!(
         Altimeter::new(a, 0).err(),
-        Some(SensorError::InvalidParameter("noise_std_m"))
+        Some(SensorError::InvalidParameter {
+            name: "noise_std_m"
+        })
     ));
     let mut k = KinectConfig::thesis();
     k.x.max_m = k.x.min_m;
     assert!(matches!(
         Kinect::new(k, 0).err(),
-        Some(SensorError::InvalidParameter("max_m"))
+        Some(SensorError::InvalidParameter { name: "max_m" })
     ));
     // Every error displays a message.
     assert!(!SensorError::InvalidRate.to_string().is_empty());

@@ -38,10 +38,15 @@ cargo build --quiet --release --locked -p quad-control --example step_count
 for e in "${ESTIMATORS[@]}"; do
     echo "Rust release, $e: $(x86 "$T/release/examples/step_count" "$e")"
 done
+# The C reference in both forms of its output record (see its header): the one-loop default
+# and -DSPLIT_OUTPUT; the README compares the Rust step with the cheaper one.
+C_FORMS=("" -DSPLIT_OUTPUT)
 for o in -O2 -O3; do
-    cc "$o" -std=c99 -Wall -Wextra -Wpedantic -Werror -o "$W/c$o" \
-        quad-control/benches/reference_step.c -lm
-    echo "C gcc $o, high_pass: $(x86 "$W/c$o")"
+    for f in "${C_FORMS[@]}"; do
+        cc "$o" $f -std=c99 -Wall -Wextra -Wpedantic -Werror -o "$W/c$o$f" \
+            quad-control/benches/reference_step.c -lm
+        echo "C gcc $o${f:+ $f}, high_pass: $(x86 "$W/c$o$f")"
+    done
 done
 
 [[ ${ARM:-1} == 1 ]] || exit 0
@@ -58,7 +63,9 @@ for p in release firmware; do
     done
 done
 for o in -O2 -O3 -Os; do
-    arm-linux-gnueabihf-gcc "$o" -mthumb -std=c99 -Wall -Wextra -Wpedantic -Werror \
-        -o "$W/arm$o" quad-control/benches/reference_step.c -lm
-    echo "C gcc $o, high_pass: $(arm "$W/arm$o")"
+    for f in "${C_FORMS[@]}"; do
+        arm-linux-gnueabihf-gcc "$o" $f -mthumb -std=c99 -Wall -Wextra -Wpedantic -Werror \
+            -o "$W/arm$o$f" quad-control/benches/reference_step.c -lm
+        echo "C gcc $o${f:+ $f}, high_pass: $(arm "$W/arm$o$f")"
+    done
 done

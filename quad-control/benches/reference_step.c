@@ -18,6 +18,10 @@
  * one's Euler rates), clamps written in the compare order of the SSE min/max instructions, and
  * the mixer's pairwise yaw search only when roll, pitch and yaw do not fit as they are.
  *
+ * The output record has two forms, motor by motor in one loop (the default) and, with
+ * -DSPLIT_OUTPUT, step by step for all four motors in separate branch-free loops (as the Rust
+ * step): which is faster depends on the compiler's target and level, so both are counted.
+ *
  *   cc -O2 -std=c99 -Wall -Wextra -Wpedantic -o step benches/reference_step.c -lm && ./step
  *   valgrind --tool=callgrind --callgrind-out-file=/dev/null ./step 10000
  *   valgrind --tool=callgrind --callgrind-out-file=/dev/null ./step 20000
@@ -118,10 +122,26 @@ static void mix(ctl *c, float t, float r, float p, float y, float out[4], float 
 }
 
 static void fill_output(const ctl *c, const float g[3], output *o) {
+#ifdef SPLIT_OUTPUT
+  /* The map computed for all four motors, then the fractions and the counts, each loop
+   * branch-free (a selection, not a branch), as the Rust step writes it: faster with gcc on
+   * x86-64 (vectorised), slower at -O2 and -Os on ARM (benches/count_instructions.sh counts
+   * both forms). */
+  float cnt[4];
+  for (int i = 0; i < 4; i++) {
+    float w = c->motor[i], mapped = clampf(c->cmin + (w - c->smin) * c->kcount, c->cmin, c->cmax);
+    cnt[i] = w > 0 ? mapped : 0.0f;
+  }
+  for (int i = 0; i < 4; i++) o->frac[i] = cnt[i] / 511.0f;
+  for (int i = 0; i < 4; i++) o->pwm[i] = (unsigned short)(cnt[i] + 0.5f); /* in 0..511: rounds half up, as the Rust step */
+  for (int i = 0; i < 4; i++) { o->speed[i] = c->motor[i]; o->lim[i] = c->lim[i]; }
+#else
+  /* Motor by motor, in one loop. */
   for (int i = 0; i < 4; i++) {
     float w = c->motor[i], cnt = w > 0 ? clampf(c->cmin + (w - c->smin) * c->kcount, c->cmin, c->cmax) : 0.0f;
     o->frac[i] = cnt / 511.0f; o->pwm[i] = (unsigned short)(cnt + 0.5f); /* in 0..511: rounds half up, as the Rust step */ o->speed[i] = w; o->lim[i] = c->lim[i];
   }
+#endif
   o->mode = c->mode; o->roll = c->roll; o->pitch = c->pitch; o->yaw = c->yaw;
   for (int i = 0; i < 3; i++) o->rate[i] = g[i];
   o->h = c->h; o->vz = c->vz; for (int i = 0; i < 4; i++) o->pos[i] = 0.0f;

@@ -23,7 +23,7 @@ use crate::local::{
     LocalConfig, LocalController, LocalError, LocalEstimate, LocalSetpoint, MIN_FLYING_COMMAND,
 };
 use crate::mixer::{ChannelCommand, ChannelLimits};
-use crate::util::{all_finite, clamp_f, clamp_ordered, wrap_pi};
+use crate::util::{all_finite, clamp_f, clamp_ordered, map4, wrap_pi};
 
 /// Largest accepted gyro rate magnitude, rad/s (the AR.Drone's gyro reads +-2000 deg/s = 35 rad/s).
 const MAX_GYRO_RAD_S: f32 = 100.0;
@@ -931,30 +931,28 @@ impl FlightController {
     /// [`FlightController::output`] with `fix_rejected` set, built in the caller's slot.
     #[inline(always)]
     fn output_with(&self, fix_rejected: bool) -> FlightOutput {
-        let mut motor_fraction = [0.0f32; 4];
-        let mut motor_pwm = [0u16; 4];
-        for i in 0..4 {
-            let w = self.motor_speed[i];
-            let c = &self.config;
-            // Motors off: 0; running: the motor map, clamped to its command range, which lies
-            // in the PWM range (validated; the mixer's limits keep the speed inside it anyway,
-            // for a map consistent with them).
-            // (Plain compares: the map's range is validated, and a NaN cannot occur.)
-            let counts = if w > 0.0 {
-                clamp_f(
-                    c.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s,
-                    c.command_min,
-                    c.command_max,
-                )
-            } else {
-                0.0
-            };
-            motor_fraction[i] = counts / f32::from(PWM_FULL_SCALE);
-            // In 0..=511 by the clamp above, so adding one half and truncating rounds to nearest
-            // (half up) without a call to `roundf`.
-            // (Through i32: one conversion instruction on ARM, whose saturation is Rust's.)
-            motor_pwm[i] = (counts + 0.5) as i32 as u16;
-        }
+        let c = &self.config;
+        // Motors off: 0; running: the motor map, clamped to its command range, which lies in
+        // the PWM range (validated; the mixer's limits keep the speed inside it anyway, for a
+        // map consistent with them). A selection, not a branch, and each step taken for the four
+        // motors together (`map4`), so that they compile to packed instructions (with the
+        // branch, motor by motor, the step took 5 ns more on x86-64).
+        // (Plain compares: the map's range is validated, and a NaN cannot occur.)
+        let counts = map4(self.motor_speed, |w| {
+            let mapped = clamp_f(
+                c.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s,
+                c.command_min,
+                c.command_max,
+            );
+            if w > 0.0 { mapped } else { 0.0 }
+        });
+        let motor_fraction = map4(counts, |n| n / f32::from(PWM_FULL_SCALE));
+        // In 0..=511 by the clamp above, so adding one half and truncating rounds to nearest
+        // (half up) without a call to `roundf`.
+        // (Through i32: one conversion instruction on ARM, whose saturation is Rust's.)
+        let [n0, n1, n2, n3] = counts;
+        let pwm = |n: f32| (n + 0.5) as i32 as u16;
+        let motor_pwm = [pwm(n0), pwm(n1), pwm(n2), pwm(n3)];
         FlightOutput {
             motor_fraction,
             motor_pwm,

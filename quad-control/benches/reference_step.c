@@ -26,6 +26,7 @@
  *   valgrind --tool=callgrind --callgrind-out-file=/dev/null ./step 10000
  *   valgrind --tool=callgrind --callgrind-out-file=/dev/null ./step 20000
  *   (instructions per step = difference / 10000; ./step N prints its wall time per step.)
+ *   ./step N records  (also prints 32 whole output records after the timed steps)
  * `benches/count_instructions.sh` counts this and the Rust step with gcc -O2, -O3 and -Os, on
  * x86-64 (callgrind) and ARMv7 Thumb-2 (qemu-arm, one instruction per translation block). */
 #define _POSIX_C_SOURCE 199309L
@@ -226,5 +227,17 @@ int main(int argc, char **argv) {
   clock_gettime(CLOCK_MONOTONIC, &b);
   fprintf(stderr, "%.1f ns/step\n", ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n);
   printf("%u\n", s);
+  if (argc > 2) {
+    /* ./step N records: after the N timed steps, the output records of 16 more in flight and
+     * of 16 landing below the cut-off (motors off), one line each (CI compares the two forms of
+     * the output record with this). */
+    for (int k = 0; k < 32; k++) {
+      int landing = k >= 16;
+      if (step(&c, gs[k % 64], acc, landing ? 0.1f : 1.0f, 1, 0.005f, landing ? 0.0f : 1.0f, 0, 0, 0, &out) != 0) return 1;
+      printf("%d", out.mode);
+      for (int i = 0; i < 4; i++) printf(" %u %a %a %d", out.pwm[i], out.frac[i], out.speed[i], out.lim[i]);
+      printf("\n");
+    }
+  }
   return 0;
 }

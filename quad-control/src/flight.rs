@@ -937,7 +937,8 @@ impl FlightController {
         // map consistent with them). A selection, not a branch, and each step taken for the four
         // motors together (`map4`), so that they compile to packed instructions (with the
         // branch, motor by motor, the step took 5 ns more on x86-64).
-        // (Plain compares: the map's range is validated, and a NaN cannot occur.)
+        // (Plain compares: the map's range is validated, and a motor's speed is finite; the
+        // map is evaluated for a motor that is off too, and its value then not taken.)
         let counts = map4(self.motor_speed, |w| {
             let mapped = clamp_f(
                 c.command_min + (w - c.speed_at_min_rad_s) * c.counts_per_rad_s,

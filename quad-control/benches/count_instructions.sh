@@ -11,7 +11,7 @@
 # Each count is (run of 2N steps - run of N steps) / N, so start-up and the take-off before the
 # counted steps cancel. Needs valgrind, gcc, and for ARM the packages .ci/ffi.sh installs
 # (Debian's rustc with the armv7 std, gcc-arm-linux-gnueabihf, qemu-user); ARM=0 skips them.
-# Takes about 3 minutes (the builds). Run from anywhere: bash quad-control/benches/count_instructions.sh
+# Takes about 5 minutes (the builds and the qemu runs). Run from anywhere: bash quad-control/benches/count_instructions.sh
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 T=${CARGO_TARGET_DIR:-$PWD/target}

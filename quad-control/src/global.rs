@@ -237,13 +237,6 @@ impl GlobalController {
         })
     }
 
-    /// Gravity of the configuration, m/s^2 (for the FlightController's tilt-derived
-    /// acceleration, which would otherwise keep a second copy).
-    #[inline]
-    pub(crate) fn gravity_m_s2(&self) -> f32 {
-        self.gravity_m_s2
-    }
-
     /// Clears both integrators and histories.
     pub fn reset(&mut self) {
         self.x.reset();

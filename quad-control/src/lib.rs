@@ -17,6 +17,7 @@ compile_error!(
 extern crate std;
 
 mod allocation;
+mod design;
 mod flight;
 mod global;
 mod local;
@@ -26,14 +27,21 @@ mod throttle;
 mod util;
 
 pub use allocation::PhysicalAllocator;
+pub use design::{LocalDesign, LoopDesign};
 pub use flight::{
-    AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightError, FlightMode,
-    FlightOutput, ImuSample, PWM_FULL_SCALE, PositionFilterKind, PositionFix, Rejected, SetPoints,
+    AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightError, FlightLoops,
+    FlightMode, FlightOutput, ImuSample, LoopOutput, MAX_ACCEL_G, MAX_FIX_M, MAX_GYRO_RAD_S,
+    MAX_HEIGHT_M, PWM_FULL_SCALE, PositionFilterKind, PositionFix, Rejected, SetPoints,
 };
 pub use global::{GlobalConfig, GlobalController, GlobalError, PositionEstimate, TiltReference};
 pub use local::{
-    LocalConfig, LocalController, LocalDesign, LocalError, LocalEstimate, LocalSetpoint,
-    LoopDesign, MIN_FLYING_COMMAND, Mixing,
+    LocalConfig, LocalController, LocalError, LocalSetpoint, MIN_FLYING_COMMAND, Mixing,
+};
+/// The filter configurations a [`FlightConfig`] holds, re-exported so that a user of this crate
+/// can build every [`AttitudeEstimator`] and [`PositionFilterKind`] without naming
+/// quad-estimators.
+pub use quad_estimators::{
+    AngleBiasKalmanConfig, ArDroneKalmanConfig, PositionComplementaryConfig, PositionKalmanConfig,
 };
 pub use throttle::{tilt_compensation_speed, tilt_compensation_thrust};
 

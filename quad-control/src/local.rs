@@ -9,11 +9,12 @@ use core::fmt;
 )]
 use num_traits::Float;
 
-use quad_dynamics::{Allocation, ArDrone};
+use quad_dynamics::Allocation;
 
 use crate::allocation::PhysicalAllocator;
 use crate::mixer::{ChannelCommand, DEMAND_BOUND, MixError, MixOutput, MotorLimits, RpmMixer};
-use crate::pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidError, PidInput};
+use crate::flight::Estimate;
+use crate::pid::{Pid, PidConfig, PidError, PidInput};
 use crate::throttle::{floor_share, tilt_floor};
 use crate::util::all_finite;
 
@@ -31,46 +32,6 @@ pub enum Mixing {
     /// Physical allocation: the height PID outputs vertical thrust in N, the attitude PIDs body
     /// torques in N m, allocated by [`PhysicalAllocator`] through this geometry.
     Physical(Allocation<f32>),
-}
-
-/// Closed-loop specification of one channel for [`LocalConfig::design`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopDesign {
-    /// Natural frequency of the closed loop, rad/s, > 0.
-    pub natural_frequency_rad_s: f32,
-    /// Damping ratio, > 0.
-    pub damping_ratio: f32,
-}
-
-/// Closed-loop specifications of the four channels.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LocalDesign {
-    /// Height channel.
-    pub height: LoopDesign,
-    /// Roll and pitch channels.
-    pub roll_pitch: LoopDesign,
-    /// Yaw channel.
-    pub yaw: LoopDesign,
-}
-
-impl Default for LocalDesign {
-    /// Height 3 rad/s, damping 0.9; roll and pitch 12 rad/s, 0.8; yaw 4 rad/s, 0.9.
-    fn default() -> Self {
-        Self {
-            height: LoopDesign {
-                natural_frequency_rad_s: 3.0,
-                damping_ratio: 0.9,
-            },
-            roll_pitch: LoopDesign {
-                natural_frequency_rad_s: 12.0,
-                damping_ratio: 0.8,
-            },
-            yaw: LoopDesign {
-                natural_frequency_rad_s: 4.0,
-                damping_ratio: 0.9,
-            },
-        }
-    }
 }
 
 /// Configuration of the [`LocalController`].
@@ -101,178 +62,6 @@ pub struct LocalConfig {
 }
 
 impl LocalConfig {
-    /// Gains designed for a vehicle by pole placement on the linearised hover dynamics, with the
-    /// thesis' rotor-speed mixing.
-    ///
-    /// Plant gains at the hover rotor speed `W` (motor shaft, b and d of the motor shaft):
-    /// height `z'' = (8 b W / m) u_t`, roll `p' = (4 b l W / I_xx) u_r`, pitch likewise with
-    /// `I_yy`, yaw `r' = (8 d W / I_zz) u_y` (linearising `Omega^2` about W in eq. 2.18 with the
-    /// mixing of 4.4). For a channel with plant gain G and design (wn, zeta):
-    /// `kp = wn^2 / G`, `kd = 2 zeta wn / G`, `ki = 0.1 wn^3 / G`, the integrator active only
-    /// within 0.05 m (height), 0.03 rad (roll, pitch), 0.05 rad (yaw) of the set point.
-    /// Motor limits: commands 80 (0x50) to 511 through the vehicle's motor map.
-    ///
-    /// # Errors
-    /// [`LocalError::InvalidConfig`] if the vehicle parameters are invalid.
-    ///
-    /// # Example
-    /// ```
-    /// use approx::assert_relative_eq;
-    /// use quad_control::{LocalConfig, LocalDesign};
-    /// let c = LocalConfig::design(&quad_dynamics::ArDrone::thesis(), &LocalDesign::default()).unwrap();
-    /// // Hover feed-forward: 29168 RPM of the motor shaft.
-    /// assert_relative_eq!(c.hover_feed_forward, 3054.4, max_relative = 1e-4);
-    /// ```
-    pub fn design(vehicle: &ArDrone, design: &LocalDesign) -> Result<Self, LocalError> {
-        let v = Vehicle::of(vehicle)?;
-        let mut c = Self::from_plant(&v, design, false);
-        c.mixing = Mixing::RotorSpeed;
-        c.validate()?;
-        Ok(c)
-    }
-
-    /// As [`LocalConfig::design`], with physical allocation: the PIDs output thrust (N) and
-    /// torques (N m); plant gains `1/m` and `1/I`, feed-forward the weight `m g`.
-    ///
-    /// # Errors
-    /// [`LocalError::InvalidConfig`].
-    ///
-    /// # Example
-    /// ```
-    /// use approx::assert_relative_eq;
-    /// use quad_control::{LocalConfig, LocalDesign};
-    /// let c = LocalConfig::design_physical(&quad_dynamics::ArDrone::thesis(), &LocalDesign::default())
-    ///     .unwrap();
-    /// assert_relative_eq!(c.hover_feed_forward, 0.4305 * 9.81, max_relative = 1e-5);
-    /// ```
-    pub fn design_physical(vehicle: &ArDrone, design: &LocalDesign) -> Result<Self, LocalError> {
-        let v = Vehicle::of(vehicle)?;
-        let c = Self::from_plant(&v, design, true);
-        c.validate()?;
-        Ok(c)
-    }
-
-    /// The AR.Drone 1 of the thesis with [`LocalDesign::default`] and rotor-speed mixing
-    /// ([`LocalConfig::design`]), integrators included.
-    ///
-    /// The height integrator (`ki = 0.1 wn^3 / G`, active within 5 cm of the set point) takes
-    /// over a constant thrust error: a drone 1.4 % heavier than the design (the thesis' drone
-    /// 2) sags 13 mm at most and is back within 0.6 mm after 10 s, where the proportional term
-    /// alone would leave `dm/m g / wn^2 = 15 mm` (test `closed_loop`). The band keeps it out
-    /// of a height step: a 0.5 m step settles into 1 cm in 1.53 s with 0.8 % overshoot.
-    ///
-    /// # Example
-    /// ```
-    /// use quad_control::LocalConfig;
-    /// let c = LocalConfig::ardrone();
-    /// assert!(c.validate().is_ok());
-    /// assert!(c.height.ki > 0.0 && c.roll.ki > 0.0);
-    /// ```
-    #[must_use]
-    #[inline(never)]
-    #[cold]
-    pub fn ardrone() -> Self {
-        match Self::design(&ArDrone::thesis(), &LocalDesign::default()) {
-            Ok(c) => c,
-            // The thesis parameters are valid (tested); keep a valid fallback rather than panic.
-            Err(_) => Self::from_plant(&Vehicle::fallback(), &LocalDesign::default(), false),
-        }
-    }
-
-    fn from_plant(v: &Vehicle, design: &LocalDesign, physical: bool) -> Self {
-        let w = v.hover_speed;
-        // Plant gains per unit of channel command.
-        let (g_h, g_r, g_p, g_y) = if physical {
-            (
-                1.0 / v.mass,
-                1.0 / v.inertia[0],
-                1.0 / v.inertia[1],
-                1.0 / v.inertia[2],
-            )
-        } else {
-            (
-                8.0 * v.b * w / v.mass,
-                4.0 * v.b * v.arm * w / v.inertia[0],
-                4.0 * v.b * v.arm * w / v.inertia[1],
-                8.0 * v.d * w / v.inertia[2],
-            )
-        };
-        let (lo, hi) = (v.min_speed, v.max_speed);
-        // Channel authority, in channel units.
-        let (thrust_lo, thrust_hi, torque_rp, torque_y, ff) = if physical {
-            let t = |s: f32| 4.0 * v.b * s * s;
-            let rp = 4.0 * v.b * v.arm / core::f32::consts::SQRT_2 * (hi * hi - lo * lo) / 2.0;
-            let y = 4.0 * v.d * (hi * hi - lo * lo) / 2.0;
-            (t(lo), t(hi), rp, y, v.mass * v.gravity)
-        } else {
-            (lo, hi, (hi - lo) / 2.0, (hi - lo) / 2.0, w)
-        };
-        let pid =
-            |d: &LoopDesign, g: f32, err: f32, band: f32, lim: (f32, f32), int: f32, wrap: bool| {
-                let wn = d.natural_frequency_rad_s;
-                PidConfig {
-                    kp: wn * wn / g,
-                    ki: 0.1 * wn * wn * wn / g,
-                    kd: 2.0 * d.damping_ratio * wn / g,
-                    derivative: DerivativeMode::MeasuredRate,
-                    derivative_lowpass_s: 0.0,
-                    error_limit: err,
-                    integral_limit: int,
-                    integral_band: band,
-                    output_min: lim.0,
-                    output_max: lim.1,
-                    anti_windup: AntiWindup::Clamp,
-                    wrap_error: wrap,
-                }
-            };
-        let allocation = Allocation::new(v.b, v.d, v.arm);
-        Self {
-            height: pid(
-                &design.height,
-                g_h,
-                1.0,
-                0.05,
-                (thrust_lo, thrust_hi),
-                0.3 * ff,
-                false,
-            ),
-            roll: pid(
-                &design.roll_pitch,
-                g_r,
-                0.6,
-                0.03,
-                (-torque_rp, torque_rp),
-                0.2 * torque_rp,
-                true,
-            ),
-            pitch: pid(
-                &design.roll_pitch,
-                g_p,
-                0.6,
-                0.03,
-                (-torque_rp, torque_rp),
-                0.2 * torque_rp,
-                true,
-            ),
-            yaw: pid(
-                &design.yaw,
-                g_y,
-                0.6,
-                0.05,
-                (-torque_y, torque_y),
-                0.2 * torque_y,
-                true,
-            ),
-            mixing: match (physical, allocation) {
-                (true, Ok(a)) => Mixing::Physical(a),
-                _ => Mixing::RotorSpeed,
-            },
-            hover_feed_forward: ff,
-            tilt_limit_rad: 0.6,
-            motor_limits: MotorLimits { min: lo, max: hi },
-        }
-    }
-
     /// Checks every field.
     ///
     /// # Errors
@@ -301,64 +90,6 @@ impl LocalConfig {
 impl Default for LocalConfig {
     fn default() -> Self {
         Self::ardrone()
-    }
-}
-
-/// The vehicle numbers the design needs, in f32.
-struct Vehicle {
-    mass: f32,
-    gravity: f32,
-    inertia: [f32; 3],
-    arm: f32,
-    b: f32,
-    d: f32,
-    hover_speed: f32,
-    min_speed: f32,
-    max_speed: f32,
-}
-
-impl Vehicle {
-    fn of(p: &ArDrone) -> Result<Self, LocalError> {
-        let bad = LocalError::InvalidConfig { field: "vehicle" };
-        p.validate().map_err(|_| bad)?;
-        let hover = p.hover().map_err(|_| bad)?;
-        let map = p.motor_map;
-        let (min_speed, _) = map
-            .saturating_motor_speed_rad_s_from_command(f64::from(MIN_FLYING_COMMAND))
-            .map_err(|_| bad)?;
-        let (max_speed, _) = map
-            .saturating_motor_speed_rad_s_from_command(map.command_max)
-            .map_err(|_| bad)?;
-        Ok(Self {
-            mass: p.mass_kg as f32,
-            gravity: p.gravity_m_s2 as f32,
-            inertia: [
-                p.inertia_kg_m2.x as f32,
-                p.inertia_kg_m2.y as f32,
-                p.inertia_kg_m2.z as f32,
-            ],
-            arm: p.arm_length_m as f32,
-            b: p.motor_thrust_coefficient() as f32,
-            d: p.motor_drag_coefficient() as f32,
-            hover_speed: hover.motor_speed_rad_s as f32,
-            min_speed: min_speed as f32,
-            max_speed: max_speed as f32,
-        })
-    }
-
-    /// The thesis AR.Drone's numbers, written out (used only if the design could not run).
-    fn fallback() -> Self {
-        Self {
-            mass: 0.4305,
-            gravity: 9.81,
-            inertia: [2.04016e-3, 1.56771e-3, 3.51779e-3],
-            arm: 0.2,
-            b: 1.1317e-7,
-            d: 3.0039e-9,
-            hover_speed: 3054.4,
-            min_speed: 1566.6,
-            max_speed: 4261.0,
-        }
     }
 }
 
@@ -407,24 +138,6 @@ pub struct LocalSetpoint {
     pub yaw_rad: f32,
 }
 
-/// The state estimate the local controller feeds back.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LocalEstimate {
-    /// Roll phi, rad.
-    pub roll_rad: f32,
-    /// Pitch theta, rad.
-    pub pitch_rad: f32,
-    /// Yaw psi, rad.
-    pub yaw_rad: f32,
-    /// Body rates (p, q, r) from the gyro, rad/s: the derivative inputs of the attitude PIDs (as
-    /// in the thesis and the driver; equal to the Euler rates near level).
-    pub body_rate_rad_s: [f32; 3],
-    /// Height above ground, m.
-    pub height_m: f32,
-    /// Vertical speed, m/s (up positive).
-    pub vertical_speed_m_s: f32,
-}
-
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mixer {
     Rpm(RpmMixer),
@@ -446,10 +159,10 @@ enum Mixer {
 /// # Example
 /// ```
 /// use approx::assert_relative_eq;
-/// use quad_control::{LocalConfig, LocalController, LocalEstimate, LocalSetpoint};
+/// use quad_control::{LocalConfig, LocalController, Estimate, LocalSetpoint};
 /// let config = LocalConfig::ardrone();
 /// let mut c = LocalController::new(config).unwrap();
-/// let est = LocalEstimate { height_m: 1.0, ..LocalEstimate::default() };
+/// let est = Estimate { height_m: 1.0, ..Estimate::default() };
 /// let out = c.update(&LocalSetpoint { height_m: 1.0, ..LocalSetpoint::default() }, &est, 0.005)
 ///     .unwrap();
 /// // Level, at the set point: every motor at the hover speed.
@@ -573,7 +286,7 @@ impl LocalController {
         [&self.height, &self.roll, &self.pitch, &self.yaw]
     }
 
-    fn inputs(&self, sp: &LocalSetpoint, est: &LocalEstimate, dt_s: f32) -> [PidInput; 4] {
+    fn inputs(&self, sp: &LocalSetpoint, est: &Estimate, dt_s: f32) -> [PidInput; 4] {
         let i = |setpoint, measurement, rate, feed_forward| PidInput {
             setpoint,
             measurement,
@@ -596,7 +309,7 @@ impl LocalController {
 
     /// [`crate::tilt_compensation_thrust`] or [`crate::tilt_compensation_speed`] (by the
     /// mixing), with the floor `cos(tilt_limit_rad)` computed once in `new`.
-    fn tilt(&self, est: &LocalEstimate) -> f32 {
+    fn tilt(&self, est: &Estimate) -> f32 {
         self.tilt_for_share(est.roll_rad.cos() * est.pitch_rad.cos())
     }
 
@@ -612,7 +325,7 @@ impl LocalController {
         }
     }
 
-    fn check(sp: &LocalSetpoint, est: &LocalEstimate) -> Result<(), LocalError> {
+    fn check(sp: &LocalSetpoint, est: &Estimate) -> Result<(), LocalError> {
         let r = est.body_rate_rad_s;
         let ok = all_finite(&[sp.height_m, sp.roll_rad, sp.pitch_rad, sp.yaw_rad])
             && all_finite(&[est.roll_rad, est.pitch_rad, est.yaw_rad, r[0], r[1], r[2]])
@@ -632,7 +345,7 @@ impl LocalController {
     pub fn update(
         &mut self,
         setpoint: &LocalSetpoint,
-        estimate: &LocalEstimate,
+        estimate: &Estimate,
         dt_s: f32,
     ) -> Result<MixOutput, LocalError> {
         self.run(setpoint, estimate, dt_s, None)
@@ -647,7 +360,7 @@ impl LocalController {
     pub fn update_with_thrust(
         &mut self,
         setpoint: &LocalSetpoint,
-        estimate: &LocalEstimate,
+        estimate: &Estimate,
         dt_s: f32,
         thrust: f32,
     ) -> Result<MixOutput, LocalError> {
@@ -660,7 +373,7 @@ impl LocalController {
     fn run(
         &mut self,
         setpoint: &LocalSetpoint,
-        estimate: &LocalEstimate,
+        estimate: &Estimate,
         dt_s: f32,
         thrust: Option<f32>,
     ) -> Result<MixOutput, LocalError> {
@@ -669,7 +382,7 @@ impl LocalController {
             return Err(LocalError::Pid(PidError::InvalidDt));
         }
         let k = self.tilt(estimate);
-        Ok(self.run_checked_outlined(setpoint, estimate, dt_s, k, thrust))
+        Ok(self.run_checked(setpoint, estimate, dt_s, k, thrust))
     }
 
     /// The step of [`LocalController::update`] (`thrust: None`) or
@@ -678,11 +391,10 @@ impl LocalController {
     /// [`crate::FlightController`] checks its sample and set points once and builds these from
     /// them and its (finite) estimators. Nothing here can fail, so the PIDs update in place.
     /// `k` is the tilt factor of `estimate` ([`LocalController::tilt_factor`]).
-    #[inline]
     pub(crate) fn run_checked(
         &mut self,
         setpoint: &LocalSetpoint,
-        estimate: &LocalEstimate,
+        estimate: &Estimate,
         dt_s: f32,
         k: f32,
         thrust: Option<f32>,
@@ -726,26 +438,10 @@ impl LocalController {
         out
     }
 
-    /// [`LocalController::run_checked`] as a call, for the take-off ramp and the public
-    /// `update`: so that the flying step is its one inlined caller in the release build (the
-    /// `firmware` build, opt-level 2 with link-time optimisation, and any size-optimised one
-    /// call it from all three: inlining its 3.4 KB twice would not fit the budget).
-    #[inline(never)]
-    pub(crate) fn run_checked_outlined(
-        &mut self,
-        setpoint: &LocalSetpoint,
-        estimate: &LocalEstimate,
-        dt_s: f32,
-        k: f32,
-        thrust: Option<f32>,
-    ) -> MixOutput {
-        self.run_checked(setpoint, estimate, dt_s, k, thrust)
-    }
-
     /// The tilt compensation factor this controller applies for an estimate (speed or thrust
     /// form, by the mixing).
     #[must_use]
-    pub fn tilt_factor(&self, estimate: &LocalEstimate) -> f32 {
+    pub fn tilt_factor(&self, estimate: &Estimate) -> f32 {
         self.tilt(estimate)
     }
 
@@ -760,7 +456,7 @@ impl LocalController {
         &mut self,
         channels: &ChannelCommand,
         setpoint: &LocalSetpoint,
-        estimate: &LocalEstimate,
+        estimate: &Estimate,
         dt_s: f32,
     ) -> Result<(), LocalError> {
         Self::check(setpoint, estimate)?;

@@ -1,0 +1,290 @@
+//! The supervisor: the flight mode, carrying its own data, and what the loops fly in it (the
+//! take-off ramp, the slewed height reference, the landing, the failsafe).
+
+#[allow(
+    unused_imports,
+    reason = "Float is needed for the libm build, std has inherent methods"
+)]
+use num_traits::Float;
+
+use super::config::FlightConfig;
+use super::control::FlightLoops;
+use super::io::{Estimate, FlightError, FlightMode, SetPoints};
+use crate::local::LocalSetpoint;
+use crate::mixer::{ChannelCommand, ChannelLimits};
+use crate::util::clamp_ordered;
+
+/// The mode and its data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Mode {
+    /// Motors stopped. `latched`: a failsafe ended here, and a take-off waits for a height set
+    /// point `<= 0` first (or [`crate::FlightController::kill`], or a reset).
+    MotorsOff { latched: bool },
+    /// The open-loop thrust ramp, `ramp` its progress 0..1.
+    TakeOff { ramp: f32 },
+    /// Closed loop toward the height reference, which slews toward the set point.
+    Flying { height_ref_m: f32 },
+    /// Closed-loop descent; `latched`: after a failsafe, positive set points do not interrupt
+    /// it.
+    Landing { height_ref_m: f32, latched: bool },
+    /// Open-loop descent for `elapsed_s` so far (counted in the nominal period per rejected
+    /// sample).
+    Failsafe { elapsed_s: f32 },
+}
+
+impl Mode {
+    pub(super) fn flight_mode(&self) -> FlightMode {
+        match self {
+            Mode::MotorsOff { .. } => FlightMode::MotorsOff,
+            Mode::TakeOff { .. } => FlightMode::TakeOff,
+            Mode::Flying { .. } => FlightMode::Flying,
+            Mode::Landing { .. } => FlightMode::Landing,
+            Mode::Failsafe { .. } => FlightMode::Failsafe,
+        }
+    }
+}
+
+/// What a mode commands the motors, for one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Command {
+    pub(super) motor_speed_rad_s: [f32; 4],
+    pub(super) limits: ChannelLimits,
+    pub(super) reference: LocalSetpoint,
+}
+
+impl Command {
+    /// Motors off: no loop runs, so no limits and no set points.
+    pub(super) const OFF: Self = Self {
+        motor_speed_rad_s: [0.0; 4],
+        limits: ChannelLimits {
+            thrust: crate::Limit::Free,
+            roll: crate::Limit::Free,
+            pitch: crate::Limit::Free,
+            yaw: crate::Limit::Free,
+        },
+        reference: LocalSetpoint {
+            height_m: 0.0,
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+            yaw_rad: 0.0,
+        },
+    };
+}
+
+/// The mode and the limits and rates of [`FlightConfig`] it applies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Supervisor {
+    pub(super) mode: Mode,
+    nominal_dt_s: f32,
+    max_tilt_setpoint_rad: f32,
+    height_min_m: f32,
+    height_max_m: f32,
+    takeoff_ramp_s: f32,
+    climb_rate_m_s: f32,
+    descent_rate_m_s: f32,
+    landing_cutoff_m: f32,
+    failsafe_after_rejected: u32,
+    failsafe_thrust_fraction: f32,
+    failsafe_descent_s: f32,
+    /// Motor speed of `spin_up_command`, rad/s.
+    spin_up_speed_rad_s: f32,
+}
+
+impl Supervisor {
+    pub(super) fn new(c: &FlightConfig) -> Result<Self, FlightError> {
+        let spin_up_speed_rad_s = c
+            .motor_map
+            .saturating_motor_speed_rad_s_from_command(c.spin_up_command)
+            .map_err(|_| FlightError::InvalidConfig { field: "motor_map" })?
+            .0;
+        Ok(Self {
+            mode: Mode::MotorsOff { latched: false },
+            nominal_dt_s: c.nominal_dt_s,
+            max_tilt_setpoint_rad: c.max_tilt_setpoint_rad,
+            height_min_m: c.height_min_m,
+            height_max_m: c.height_max_m,
+            takeoff_ramp_s: c.takeoff_ramp_s,
+            climb_rate_m_s: c.climb_rate_m_s,
+            descent_rate_m_s: c.descent_rate_m_s,
+            landing_cutoff_m: c.landing_cutoff_m,
+            failsafe_after_rejected: c.failsafe_after_rejected,
+            failsafe_thrust_fraction: c.failsafe_thrust_fraction,
+            failsafe_descent_s: c.failsafe_descent_s,
+            spin_up_speed_rad_s,
+        })
+    }
+
+    /// `true` if these (checked) set points are clamped: a positive height outside
+    /// `[height_min_m, height_max_m]`, or, without a position set point, a roll or pitch beyond
+    /// `max_tilt_setpoint_rad`.
+    pub(super) fn clamps(&self, sp: &SetPoints) -> bool {
+        let lim = self.max_tilt_setpoint_rad;
+        let h = sp.height_m;
+        (h > 0.0 && (h < self.height_min_m || h > self.height_max_m))
+            || (sp.position_m.is_none() && (sp.roll_rad.abs() > lim || sp.pitch_rad.abs() > lim))
+    }
+
+    /// What the loops fly in the current mode toward the height reference `height_m`: the
+    /// user's roll and pitch clamped, or the position set point while flying (level with one
+    /// in the other modes, where the global loop does not run).
+    fn loop_setpoints(&self, sp: &SetPoints, height_m: f32) -> SetPoints {
+        let lim = self.max_tilt_setpoint_rad;
+        let flying = matches!(self.mode, Mode::Flying { .. });
+        let (roll_rad, pitch_rad, position_m) = match sp.position_m {
+            None => (
+                clamp_ordered(sp.roll_rad, -lim, lim),
+                clamp_ordered(sp.pitch_rad, -lim, lim),
+                None,
+            ),
+            Some(p) if flying => (0.0, 0.0, Some(p)),
+            Some(_) => (0.0, 0.0, None),
+        };
+        SetPoints {
+            height_m,
+            roll_rad,
+            pitch_rad,
+            yaw_rad: sp.yaw_rad,
+            position_m,
+        }
+    }
+
+    /// `from` moved toward `target` within the climb and descent rates.
+    fn slew(&self, from: f32, target: f32, dt: f32) -> f32 {
+        from + clamp_ordered(
+            target - from,
+            -self.descent_rate_m_s * dt,
+            self.climb_rate_m_s * dt,
+        )
+    }
+
+    /// One accepted sample: the mode's transition and what the loops fly (checked inputs; `k`
+    /// the estimate's tilt factor, `position_dt_s` the time since the previous fix when this
+    /// sample brought one). `None`: the motors are to stop (the mode is now motors off).
+    pub(super) fn fly(
+        &mut self,
+        loops: &mut FlightLoops,
+        sp: &SetPoints,
+        est: &Estimate,
+        position_dt_s: Option<f32>,
+        dt: f32,
+        k: f32,
+    ) -> Result<Option<Command>, FlightError> {
+        let wants_flight = sp.height_m > 0.0;
+        if let Mode::MotorsOff { latched } = self.mode {
+            if !wants_flight || latched {
+                self.mode = Mode::MotorsOff {
+                    latched: latched && wants_flight,
+                };
+                return Ok(None);
+            }
+            self.mode = Mode::TakeOff { ramp: 0.0 };
+            loops.reset();
+        }
+        if let Mode::Failsafe { .. } = self.mode {
+            // Valid data again: land under closed-loop control, whatever the set point.
+            self.mode = Mode::Landing {
+                height_ref_m: est.height_m,
+                latched: true,
+            };
+        }
+        let target = clamp_ordered(sp.height_m, self.height_min_m, self.height_max_m);
+        match self.mode {
+            Mode::TakeOff { ramp } => {
+                if !wants_flight {
+                    self.mode = Mode::MotorsOff { latched: false };
+                    return Ok(None);
+                }
+                let ramp = (ramp + dt / self.takeoff_ramp_s).min(1.0);
+                let start = self.spin_up_speed_rad_s;
+                let w = start + (loops.hover_speed_rad_s() - start) * ramp;
+                // The attitude loops run; the thrust channel is the ramp, and the height loop
+                // is held at the estimate, so that at the end it takes over the ramp's value
+                // without a jump.
+                let thrust = loops.thrust_channel_for_speed(w) * k;
+                let lsp = self.loop_setpoints(sp, est.height_m);
+                let out = loops.fly(&lsp, est, None, dt, k, Some(thrust))?;
+                self.mode = Mode::TakeOff { ramp };
+                if ramp >= 1.0 {
+                    let channels = ChannelCommand {
+                        thrust,
+                        ..out.mix.achieved
+                    };
+                    loops.handover(&channels, &out.reference, est, dt)?;
+                    self.mode = Mode::Flying {
+                        height_ref_m: est.height_m,
+                    };
+                }
+                Ok(Some(Command {
+                    motor_speed_rad_s: out.mix.motors,
+                    limits: out.mix.limits,
+                    reference: out.reference,
+                }))
+            }
+            Mode::Flying { height_ref_m }
+            | Mode::Landing {
+                height_ref_m,
+                latched: false,
+            } if wants_flight => {
+                // The position loop runs only when the step started in flight.
+                let lsp = self.loop_setpoints(sp, self.slew(height_ref_m, target, dt));
+                self.mode = Mode::Flying {
+                    height_ref_m: lsp.height_m,
+                };
+                let out = loops.fly(&lsp, est, position_dt_s, dt, k, None)?;
+                Ok(Some(Command {
+                    motor_speed_rad_s: out.mix.motors,
+                    limits: out.mix.limits,
+                    reference: out.reference,
+                }))
+            }
+            Mode::Flying { height_ref_m } | Mode::Landing { height_ref_m, .. } => {
+                let latched = matches!(self.mode, Mode::Landing { latched: true, .. });
+                let lsp = self.loop_setpoints(sp, self.slew(height_ref_m, 0.0, dt));
+                if est.height_m < self.landing_cutoff_m {
+                    self.mode = Mode::MotorsOff { latched };
+                    return Ok(None);
+                }
+                let out = loops.fly(&lsp, est, position_dt_s, dt, k, None)?;
+                self.mode = Mode::Landing {
+                    height_ref_m: lsp.height_m,
+                    latched,
+                };
+                Ok(Some(Command {
+                    motor_speed_rad_s: out.mix.motors,
+                    limits: out.mix.limits,
+                    reference: out.reference,
+                }))
+            }
+            // Handled above.
+            Mode::MotorsOff { .. } | Mode::Failsafe { .. } => Ok(None),
+        }
+    }
+
+    /// A rejected sample, `rejected` in a row so far, while the motors run: the failsafe starts
+    /// after `failsafe_after_rejected`, descends open loop for `failsafe_descent_s`, then stops
+    /// the motors. Returns the failsafe's motor speed when it starts now, and `true` in the
+    /// second place when the motors are to stop.
+    pub(super) fn reject(&mut self, loops: &FlightLoops, rejected: u32) -> (Option<f32>, bool) {
+        let mut start = None;
+        match self.mode {
+            Mode::MotorsOff { .. } => return (None, false),
+            Mode::Failsafe { .. } => {}
+            _ if rejected >= self.failsafe_after_rejected => {
+                self.mode = Mode::Failsafe { elapsed_s: 0.0 };
+                let w = loops.hover_speed_rad_s() * self.failsafe_thrust_fraction.sqrt();
+                let lim = loops.motor_limits();
+                start = Some(clamp_ordered(w, lim.min, lim.max));
+            }
+            _ => return (None, false),
+        }
+        if let Mode::Failsafe { elapsed_s } = self.mode {
+            let elapsed_s = elapsed_s + self.nominal_dt_s;
+            self.mode = Mode::Failsafe { elapsed_s };
+            if elapsed_s > self.failsafe_descent_s {
+                self.mode = Mode::MotorsOff { latched: true };
+                return (start, true);
+            }
+        }
+        (start, false)
+    }
+}

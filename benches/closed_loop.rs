@@ -43,8 +43,7 @@ fn flight_controller(c: &mut Criterion) {
     let sample = ImuSample {
         gyro_rad_s: [1e-3, -2e-3, 5e-4],
         accel_g: [0.01, -0.01, 1.0],
-        height_m: 1.0,
-        new_height: true,
+        height_m: Some(1.0),
         dt_s: 0.005,
     };
     let sp = SetPoints {

@@ -11,9 +11,10 @@ use quad_control::{
 };
 
 fn flying(attitude_estimator: AttitudeEstimator) -> FlightController {
-    let config = FlightConfig {
-        attitude_estimator,
-        ..FlightConfig::ardrone()
+    let config = {
+        let mut c = FlightConfig::ardrone();
+        c.attitude_estimator = attitude_estimator;
+        c
     };
     let mut fc = FlightController::new(config).unwrap();
     let sp = SetPoints {
@@ -34,8 +35,7 @@ fn sample(k: u32) -> ImuSample {
     ImuSample {
         gyro_rad_s: [0.01 * (3.0 * t).sin(), -0.02 * (2.0 * t).cos(), 0.003],
         accel_g: [0.01, -0.005, 1.0],
-        height_m: 1.0 + 0.01 * (0.5 * t).sin(),
-        new_height: k.is_multiple_of(8),
+        height_m: (k.is_multiple_of(8)).then_some(1.0 + 0.01 * (0.5 * t).sin()),
         dt_s: 0.005,
     }
 }

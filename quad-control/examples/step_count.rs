@@ -28,9 +28,10 @@ fn main() {
             time_constant_s: 2.0,
         },
     };
-    let config = FlightConfig {
-        attitude_estimator,
-        ..FlightConfig::ardrone()
+    let config = {
+        let mut c = FlightConfig::ardrone();
+        c.attitude_estimator = attitude_estimator;
+        c
     };
     let mut fc = FlightController::new(config).expect("valid configuration");
     let samples: [ImuSample; 64] = core::array::from_fn(|k| {
@@ -38,8 +39,7 @@ fn main() {
         ImuSample {
             gyro_rad_s: [0.01 * (3.0 * t).sin(), -0.02 * (2.0 * t).cos(), 0.003],
             accel_g: [0.01, -0.005, 1.0],
-            height_m: 1.0,
-            new_height: k % 8 == 0,
+            height_m: (k % 8 == 0).then_some(1.0),
             dt_s: 0.005,
         }
     });

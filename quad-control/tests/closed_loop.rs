@@ -2,21 +2,22 @@
 //! feedback: the local controller alone, at 200 Hz.
 
 use approx::assert_relative_eq;
-use quad_control::{LocalConfig, LocalController, LocalDesign, LocalEstimate, LocalSetpoint};
+use quad_control::{LocalConfig, LocalController, LocalDesign, Estimate, LocalSetpoint};
 use quad_dynamics::{ArDrone, Input, Model, State};
 
 const DT: f64 = 0.005;
 
-fn truth(s: &State) -> LocalEstimate {
+fn truth(s: &State) -> Estimate {
     let e = s.euler();
     let w = s.angular_velocity_body_rad_s;
-    LocalEstimate {
+    Estimate {
         roll_rad: e.roll as f32,
         pitch_rad: e.pitch as f32,
         yaw_rad: e.yaw as f32,
         body_rate_rad_s: [w.x as f32, w.y as f32, w.z as f32],
         height_m: s.position_m.z as f32,
         vertical_speed_m_s: s.velocity_earth_m_s().z as f32,
+        ..Estimate::default()
     }
 }
 

@@ -48,8 +48,7 @@ impl Sim {
         ImuSample {
             gyro_rad_s: [w.x as f32, w.y as f32, w.z as f32],
             accel_g: f.map(|x| x as f32),
-            height_m: self.state.position_m.z as f32,
-            new_height: self.k.is_multiple_of(8),
+            height_m: (self.k.is_multiple_of(8)).then_some(self.state.position_m.z as f32),
             dt_s: DT as f32,
         }
     }
@@ -110,9 +109,10 @@ fn every_attitude_estimator() -> [AttitudeEstimator; 4] {
 /// A controller on the ground with `attitude_estimator`, and set points that take off to 1 m
 /// and hold a position.
 fn holding_a_position(attitude_estimator: AttitudeEstimator) -> (FlightController, Sim, SetPoints) {
-    let config = FlightConfig {
-        attitude_estimator,
-        ..FlightConfig::ardrone()
+    let config = {
+        let mut c = FlightConfig::ardrone();
+        c.attitude_estimator = attitude_estimator;
+        c
     };
     let sp = SetPoints {
         height_m: 1.0,
@@ -579,9 +579,10 @@ fn physical_allocation_takes_off_and_hovers() {
         &quad_control::LocalDesign::default(),
     )
     .unwrap();
-    let mut fc = FlightController::new(FlightConfig {
-        local,
-        ..FlightConfig::ardrone()
+    let mut fc = FlightController::new({
+        let mut c = FlightConfig::ardrone();
+        c.local = local;
+        c
     })
     .unwrap();
     let mut sim = Sim::on_ground();
@@ -631,7 +632,7 @@ fn a_rejected_sample_changes_nothing_for_every_estimator() {
         let mut bads = [good; 3];
         bads[0].accel_g[0] = f32::NAN;
         bads[1].dt_s = 0.5;
-        bads[2].height_m = 1e3;
+        bads[2].height_m = Some(1e3);
         let before = fc;
         for (k, bad) in bads.iter().enumerate() {
             let r = fc.step(bad, &sp, sim.fix().as_ref()).unwrap_err();
@@ -671,8 +672,7 @@ fn a_fix_the_position_filter_refuses_undoes_the_estimator_updates() {
         // A rotating drone, so that the attitude update changes both angles, and a new height,
         // so that the regression window takes a sample.
         good.gyro_rad_s = [0.3, -0.2, 0.1];
-        good.new_height = true;
-        good.height_m += 0.05;
+        good.height_m = good.height_m.map(|h| h + 0.05);
         let before = fc;
         let far = PositionFix {
             x_m: 3.0e38,
@@ -706,9 +706,10 @@ fn reset_is_new_again() {
             time_constant_s: 0.5,
         },
     ] {
-        let config = FlightConfig {
-            attitude_estimator,
-            ..FlightConfig::ardrone()
+        let config = {
+            let mut c = FlightConfig::ardrone();
+            c.attitude_estimator = attitude_estimator;
+            c
         };
         let mut fc = FlightController::new(config).unwrap();
         let mut sim = Sim::on_ground();
@@ -740,40 +741,44 @@ fn invalid_flight_configs_are_named() {
     let bad = |c: FlightConfig| FlightController::new(c).unwrap_err();
     let base = FlightConfig::ardrone();
     assert_eq!(
-        bad(FlightConfig {
-            fix_timeout_s: 0.0,
-            ..base
+        bad({
+            let mut c = base;
+            c.fix_timeout_s = 0.0;
+            c
         }),
         FlightError::InvalidConfig {
             field: "fix_timeout_s"
         }
     );
     assert_eq!(
-        bad(FlightConfig {
-            failsafe_descent_s: f32::NAN,
-            ..base
+        bad({
+            let mut c = base;
+            c.failsafe_descent_s = f32::NAN;
+            c
         }),
         FlightError::InvalidConfig {
             field: "failsafe_descent_s"
         }
     );
     assert_eq!(
-        bad(FlightConfig {
-            dt_max_s: 1e-5,
-            ..base
+        bad({
+            let mut c = base;
+            c.dt_max_s = 1e-5;
+            c
         }),
         FlightError::InvalidConfig { field: "dt_max_s" }
     );
     // A motor map whose command range reaches outside the 9-bit PWM range 0..511: the step's
     // one clamp per motor keeps the counts in the map's range, which must be the PWM's too (a
     // map from -200 would have made a negative count, and a wrapped u16 of it).
-    let map = |command_min: f32, command_max: f32| FlightConfig {
-        motor_map: MotorMap {
+    let map = |command_min: f32, command_max: f32| {
+        let mut c = base;
+        c.motor_map = MotorMap {
             command_min,
             command_max,
             ..MotorMap::thesis()
-        },
-        ..base
+        };
+        c
     };
     for (lo, hi) in [(-200.0, 300.0), (56.0, 600.0), (-1.0, 512.0)] {
         assert_eq!(
@@ -799,14 +804,12 @@ fn pwm_counts_stay_in_the_maps_range_and_reach_its_top() {
         (0.0, 511.0, thesis.motor_rpm_at_max),
         (56.0, 300.0, 30_000.0),
     ] {
-        let config = FlightConfig {
-            motor_map: MotorMap {
-                command_min,
-                command_max,
-                motor_rpm_at_max,
-                ..thesis
-            },
-            ..FlightConfig::ardrone()
+        let mut config = FlightConfig::ardrone();
+        config.motor_map = MotorMap {
+            command_min,
+            command_max,
+            motor_rpm_at_max,
+            ..thesis
         };
         let mut fc = FlightController::new(config).unwrap();
         let mut sim = Sim::on_ground();
@@ -818,7 +821,7 @@ fn pwm_counts_stay_in_the_maps_range_and_reach_its_top() {
         for k in 0..2000 {
             let mut sample = sim.sense();
             if k >= 1200 {
-                sample.height_m = 0.5;
+                sample.height_m = Some(0.5);
             }
             let out = fc.step(&sample, &sp, None).unwrap();
             for (&pwm, &fraction) in out.motor_pwm.iter().zip(&out.motor_fraction) {

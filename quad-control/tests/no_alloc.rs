@@ -88,17 +88,17 @@ fn step_never_allocates() {
     ];
     for attitude_estimator in estimators {
         for position_filter in filters {
-            let config = FlightConfig {
-                attitude_estimator,
-                position_filter,
-                ..FlightConfig::ardrone()
+            let config = {
+                let mut c = FlightConfig::ardrone();
+                c.attitude_estimator = attitude_estimator;
+                c.position_filter = position_filter;
+                c
             };
             let mut fc = FlightController::new(config).unwrap();
             let mut sample = ImuSample {
                 gyro_rad_s: [0.01, -0.02, 0.003],
                 accel_g: [0.01, 0.0, 1.0],
-                height_m: 0.9,
-                new_height: true,
+                height_m: Some(0.9),
                 dt_s: 0.005,
             };
             let sp = SetPoints {
@@ -109,7 +109,7 @@ fn step_never_allocates() {
             let fix = PositionFix { x_m: 0.1, y_m: 0.0 };
             let (_, n) = count(|| {
                 for k in 0..2000u32 {
-                    sample.new_height = k % 8 == 0;
+                    sample.height_m = (k % 8 == 0).then_some(0.9);
                     let f = (k % 8 == 4).then_some(&fix);
                     let sp = if k == 1500 { SetPoints::default() } else { sp };
                     let _ = fc.step(&sample, &sp, f);

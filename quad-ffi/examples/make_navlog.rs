@@ -123,8 +123,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
                 (force.y / G + 0.005 * noise.next()) as f32,
                 (force.z / G + 0.005 * noise.next()) as f32,
             ],
-            height_m: sonar_cm / 100.0,
-            new_height,
+            height_m: new_height.then_some(sonar_cm / 100.0),
             dt_s: true_dt as f32,
         };
         let mut dt_s = true_dt;
@@ -153,7 +152,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
 
         // The controller sees exactly the logged values (h in cm / 100, as the C API converts).
         let h_cm = sonar_cm;
-        sample.height_m = h_cm / 100.0;
+        sample.height_m = new_height.then_some(h_cm / 100.0);
         let height_cm = sp.height_m * 100.0;
         let sp_c = SetPoints {
             height_m: height_cm / 100.0,

@@ -64,8 +64,7 @@ fn reference(log: &str) -> Result<Vec<(Line, bool)>, String> {
         let sample = ImuSample {
             accel_g: [f(2)?, f(3)?, f(4)?],
             gyro_rad_s: [f(5)?, f(6)?, f(7)?],
-            height_m: f(8)? / 100.0,
-            new_height: f(9)? != 0.0,
+            height_m: (f(9)? != 0.0).then_some(f(8)? / 100.0),
             dt_s,
         };
         let setpoints = SetPoints {

@@ -123,15 +123,7 @@ impl QuadController {
     /// Counts a sample the boundary rejected itself (NULL input, caught panic) as a rejected
     /// sample of the FlightController, so that its held command and failsafe apply alike.
     fn reject(&mut self) -> QuadOutput {
-        // A NaN dt is rejected by the FlightController before anything else is looked at.
-        let nan = ImuSample {
-            dt_s: f32::NAN,
-            ..ImuSample::default()
-        };
-        match self.fc.step(&nan, &SetPoints::default(), None) {
-            Ok(out) => QuadOutput::of(&out),
-            Err(rejected) => QuadOutput::of(&rejected.output),
-        }
+        QuadOutput::of(&self.fc.reject_sample())
     }
 }
 
@@ -368,8 +360,7 @@ pub unsafe extern "C" fn quad_controller_step(
                 sample: ImuSample {
                     gyro_rad_s: [s.gx_rad_s, s.gy_rad_s, s.gz_rad_s],
                     accel_g: [s.ax_g, s.ay_g, s.az_g],
-                    height_m: s.h_cm / 100.0,
-                    new_height: s.h_meas != 0,
+                    height_m: (s.h_meas != 0).then_some(s.h_cm / 100.0),
                     dt_s: s.dt_s as f32,
                 },
                 setpoints: setpoints(
@@ -424,8 +415,7 @@ pub unsafe extern "C" fn quad_controller_step_si(
                         s.ay_m_s2 / QUAD_G_M_S2,
                         s.az_m_s2 / QUAD_G_M_S2,
                     ],
-                    height_m: s.h_m,
-                    new_height: s.h_meas != 0,
+                    height_m: (s.h_meas != 0).then_some(s.h_m),
                     dt_s: s.dt_s as f32,
                 },
                 setpoints: setpoints(

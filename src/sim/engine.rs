@@ -7,7 +7,7 @@
 //! at the camera rate (30 Hz):    Kinect model samples the true position; the fix reaches the
 //!                                global loop `camera_latency_s` later
 //! at the controller rate (200 Hz):
-//!     perfect:   LocalController on the true state; GlobalController on the true position
+//!     perfect:   quad-control's FlightLoops (local and global loops) on the true state
 //!                and velocity at the camera rate
 //!     realistic: quad-control's FlightController on the calibrated sensor samples
 //! every record period:           one Sample
@@ -21,9 +21,8 @@ use core::fmt;
 
 use nalgebra::Vector3;
 use quad_control::{
-    AttitudeEstimator, FlightConfig, FlightController, FlightMode, GlobalController, ImuSample,
-    LocalController, LocalEstimate, LocalSetpoint, PositionEstimate, PositionFilterKind,
-    PositionFix, SetPoints,
+    AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightLoops, FlightMode,
+    ImuSample, PositionEstimate, PositionFilterKind, PositionFix, SetPoints,
 };
 use quad_dynamics::{ArDrone, EulerAngles, Input, Model, State};
 use quad_estimators::CameraAxis;
@@ -297,9 +296,7 @@ struct SensorState {
 enum Controller {
     /// Perfect mode: the local and global loops on the true state.
     Perfect {
-        local: LocalController,
-        global: GlobalController,
-        tilt_ref: [f32; 2],
+        loops: FlightLoops,
         global_schedule: Schedule,
         last_global_s: Option<f64>,
     },
@@ -375,7 +372,7 @@ pub struct Simulator {
     last_controller_s: Option<f64>,
     controller: Controller,
     setpoint: Setpoint,
-    estimate: LocalEstimate,
+    estimate: Estimate,
     est_position: [f64; 2],
     est_velocity: [f64; 2],
     start_xy: [f64; 2],
@@ -462,11 +459,12 @@ impl Simulator {
 
         let controller = match c.mode {
             Mode::Perfect | Mode::Observe => Controller::Perfect {
-                local: LocalController::new(models.flight.local)
-                    .map_err(setup("quad-control local"))?,
-                global: GlobalController::new(models.flight.global)
-                    .map_err(setup("quad-control global"))?,
-                tilt_ref: [0.0; 2],
+                loops: FlightLoops::new(
+                    models.flight.local,
+                    models.flight.global,
+                    models.flight.fix_timeout_s,
+                )
+                .map_err(setup("quad-control FlightLoops"))?,
                 global_schedule: Schedule::new(c.camera_rate_hz),
                 last_global_s: None,
             },
@@ -508,7 +506,7 @@ impl Simulator {
             last_controller_s: None,
             controller,
             setpoint: scenario.reference.setpoint(0.0),
-            estimate: LocalEstimate::default(),
+            estimate: Estimate::default(),
             est_position: [x, y],
             est_velocity: [0.0; 2],
             start_xy: [x, y],
@@ -799,65 +797,62 @@ impl Simulator {
         let sp = self.setpoint;
         match &mut self.controller {
             Controller::Perfect {
-                local,
-                global,
-                tilt_ref,
+                loops,
                 global_schedule,
                 last_global_s,
             } => {
+                // The control stage of the FlightController on the true state (the position
+                // always fresh), at the camera rate for the position loop.
                 let e = self.state.euler();
                 let w = &self.state.angular_velocity_body_rad_s;
                 let v = self.state.velocity_earth_m_s();
                 let p = self.state.position_m;
-                self.estimate = LocalEstimate {
+                self.estimate = Estimate {
                     roll_rad: e.roll as f32,
                     pitch_rad: e.pitch as f32,
                     yaw_rad: e.yaw as f32,
                     body_rate_rad_s: [w.x as f32, w.y as f32, w.z as f32],
                     height_m: p.z as f32,
                     vertical_speed_m_s: v.z as f32,
+                    position: PositionEstimate {
+                        x_m: p.x as f32,
+                        y_m: p.y as f32,
+                        vx_m_s: v.x as f32,
+                        vy_m_s: v.y as f32,
+                    },
+                    fix_age_s: 0.0,
                 };
                 self.est_position = [p.x, p.y];
                 self.est_velocity = [v.x, v.y];
-                let mut local_sp = LocalSetpoint {
+                let position_dt = match sp.position_m {
+                    Some(_) if global_schedule.due(tau) => {
+                        let gdt = last_global_s
+                            .map_or(1.0 / self.scenario.config.camera_rate_hz, |t0| tau - t0);
+                        *last_global_s = Some(tau);
+                        Some(gdt as f32)
+                    }
+                    _ => None,
+                };
+                let setpoints = SetPoints {
                     height_m: sp.height_m as f32,
                     roll_rad: sp.roll_rad as f32,
                     pitch_rad: sp.pitch_rad as f32,
                     yaw_rad: sp.yaw_rad as f32,
+                    position_m: sp.position_m.map(|p| p.map(|v| v as f32)),
                 };
-                if let Some([xr, yr]) = sp.position_m {
-                    if global_schedule.due(tau) {
-                        let gdt = last_global_s
-                            .map_or(1.0 / self.scenario.config.camera_rate_hz, |t0| tau - t0);
-                        *last_global_s = Some(tau);
-                        let est = PositionEstimate {
-                            x_m: p.x as f32,
-                            y_m: p.y as f32,
-                            vx_m_s: v.x as f32,
-                            vy_m_s: v.y as f32,
-                        };
-                        let r = global
-                            .update(xr as f32, yr as f32, &est, e.yaw as f32, gdt as f32)
-                            .map_err(|e| ("global controller", e.to_string()))?;
-                        *tilt_ref = [r.roll_rad, r.pitch_rad];
-                    }
-                    local_sp.roll_rad = tilt_ref[0];
-                    local_sp.pitch_rad = tilt_ref[1];
-                }
-                let out = local
-                    .update(&local_sp, &self.estimate, dt)
-                    .map_err(|e| ("local controller", e.to_string()))?;
-                self.setpoint.roll_rad = f64::from(local_sp.roll_rad);
-                self.setpoint.pitch_rad = f64::from(local_sp.pitch_rad);
-                self.input = Input::MotorSpeedRadS(out.motors.map(f64::from));
+                let out = loops
+                    .step(&setpoints, &self.estimate, position_dt, dt)
+                    .map_err(|e| ("control loops", e.to_string()))?;
+                self.setpoint.roll_rad = f64::from(out.reference.roll_rad);
+                self.setpoint.pitch_rad = f64::from(out.reference.pitch_rad);
+                self.input = Input::MotorSpeedRadS(out.mix.motors.map(f64::from));
             }
             Controller::Realistic(fc) => {
                 let s = &mut self.sensors;
                 let sample = ImuSample {
                     gyro_rad_s: s.gyro,
                     accel_g: s.accel_g,
-                    height_m: s.sonar_m.unwrap_or(0.0),
-                    new_height: s.sonar_new && s.sonar_m.is_some(),
+                    height_m: s.sonar_m.filter(|_| s.sonar_new),
                     dt_s: dt,
                 };
                 s.sonar_new = false;
@@ -876,14 +871,7 @@ impl Simulator {
                     .step(&sample, &setpoints, fix.as_ref())
                     .map_err(|r| ("FlightController", r.to_string()))?;
                 let e = out.estimate;
-                self.estimate = LocalEstimate {
-                    roll_rad: e.roll_rad,
-                    pitch_rad: e.pitch_rad,
-                    yaw_rad: e.yaw_rad,
-                    body_rate_rad_s: e.body_rate_rad_s,
-                    height_m: e.height_m,
-                    vertical_speed_m_s: e.vertical_speed_m_s,
-                };
+                self.estimate = e;
                 self.est_position = [f64::from(e.position.x_m), f64::from(e.position.y_m)];
                 self.est_velocity = [f64::from(e.position.vx_m_s), f64::from(e.position.vy_m_s)];
                 if sp.position_m.is_some() {

@@ -659,12 +659,13 @@ fn a_rejected_sample_changes_nothing_for_every_estimator() {
     }
 }
 
-/// A position fix the position filter refuses (finite, but so far away that its velocity
-/// overflows) fails the step after the height regression and the attitude filters have been
-/// updated: the step must undo both, so the controller is exactly as before but for the
-/// rejected-sample counter.
+/// Defect 1 of issue 13: a finite but absurd fix (3.4e38 m) is refused alone. The step
+/// succeeds with `fix_rejected`, the attitude and height update as they do without a fix (the
+/// controller ends exactly as one that got no fix), no filter sees the fix, and the next
+/// plausible fixes are used again. `MAX_FIX_M` is the edge: a fix on it is used, one past it
+/// refused.
 #[test]
-fn a_fix_the_position_filter_refuses_undoes_the_estimator_updates() {
+fn an_absurd_fix_is_refused_alone_and_the_sample_still_updates_attitude_and_height() {
     for attitude_estimator in every_attitude_estimator() {
         let (mut fc, mut sim, sp) = holding_a_position(attitude_estimator);
         run(&mut fc, &mut sim, &sp, 3.0);
@@ -672,24 +673,49 @@ fn a_fix_the_position_filter_refuses_undoes_the_estimator_updates() {
         // A rotating drone, so that the attitude update changes both angles, and a new height,
         // so that the regression window takes a sample.
         good.gyro_rad_s = [0.3, -0.2, 0.1];
-        good.height_m = good.height_m.map(|h| h + 0.05);
+        good.height_m = Some(sim.state.position_m.z as f32 + 0.05);
         let before = fc;
-        let far = PositionFix {
-            x_m: 3.0e38,
-            y_m: 0.0,
+        for far in [3.4e38, -3.4e38, quad_control::MAX_FIX_M * 1.001] {
+            for fix in [
+                PositionFix { x_m: far, y_m: 0.0 },
+                PositionFix { x_m: 0.0, y_m: far },
+            ] {
+                let mut fc = before;
+                let out = fc.step(&good, &sp, Some(&fix)).unwrap();
+                assert!(out.fix_rejected, "{attitude_estimator:?} {fix:?}");
+                assert_ne!(out.estimate.roll_rad, before.estimate().roll_rad);
+                assert_eq!(
+                    out.estimate.height_m,
+                    good.height_m.unwrap(),
+                    "the height is used"
+                );
+                let mut reference = before;
+                assert_eq!(out, {
+                    let mut o = reference.step(&good, &sp, None).unwrap();
+                    o.fix_rejected = true;
+                    o
+                });
+                assert_eq!(fc, reference, "{attitude_estimator:?}: as without a fix");
+            }
+        }
+        // Afterwards plausible fixes are used (the position estimate follows them), up to the
+        // edge of the range.
+        let mut fc = before;
+        let _ = fc.step(&good, &sp, Some(&PositionFix { x_m: 3.4e38, y_m: 0.0 }));
+        sim.advance(&fc.output());
+        let o = run(&mut fc, &mut sim, &sp, 1.0);
+        assert!(!o.fix_rejected);
+        assert!(o.estimate.fix_age_s < 0.05);
+        let truth = [sim.state.position_m.x as f32, sim.state.position_m.y as f32];
+        assert!((o.estimate.position.x_m - truth[0]).abs() < 0.05, "{:?}", o.estimate);
+        assert!((o.estimate.position.y_m - truth[1]).abs() < 0.05, "{:?}", o.estimate);
+        let edge = PositionFix {
+            x_m: quad_control::MAX_FIX_M,
+            y_m: -quad_control::MAX_FIX_M,
         };
-        let r = fc.step(&good, &sp, Some(&far)).unwrap_err();
-        assert!(
-            matches!(r.error, FlightError::Estimator(_)),
-            "{attitude_estimator:?}: {:?}",
-            r.error
-        );
-        assert_eq!(
-            r.output.estimate,
-            before.estimate(),
-            "{attitude_estimator:?}"
-        );
-        same_from_here(fc, before, &good, &sp, sim.fix(), attitude_estimator);
+        let o = fc.step(&sim.sense(), &sp, Some(&edge)).unwrap();
+        assert!(!o.fix_rejected, "the edge of the range is plausible");
+        assert_eq!(o.estimate.fix_age_s, 0.0);
     }
 }
 
@@ -837,4 +863,197 @@ fn pwm_counts_stay_in_the_maps_range_and_reach_its_top() {
         }
         assert_eq!(f32::from(top), command_max, "{command_min}..{command_max}");
     }
+}
+
+/// Defect 2 of issue 13: after a failsafe, `kill` clears the latch, so the next positive height
+/// set point takes off (without `kill`, the landed controller waits for a set point `<= 0`:
+/// `rejected_samples_keep_the_last_command_then_failsafe_then_off`).
+#[test]
+fn kill_after_a_failsafe_allows_a_new_takeoff() {
+    let config = FlightConfig::ardrone();
+    let sp = SetPoints {
+        height_m: 1.0,
+        ..SetPoints::default()
+    };
+    for recovered in [false, true] {
+        let mut fc = FlightController::new(config).unwrap();
+        let mut sim = Sim::on_ground();
+        run(&mut fc, &mut sim, &sp, 6.0);
+        let mut bad = sim.sense();
+        bad.dt_s = f32::NAN;
+        for _ in 0..config.failsafe_after_rejected {
+            let _ = fc.step(&bad, &sp, None);
+        }
+        assert_eq!(fc.mode(), FlightMode::Failsafe);
+        if recovered {
+            // A valid sample: the uninterruptible landing.
+            let o = fc.step(&sim.sense(), &sp, None).unwrap();
+            assert_eq!(o.mode, FlightMode::Landing);
+        }
+        fc.kill();
+        assert_eq!(fc.mode(), FlightMode::MotorsOff);
+        let o = fc.step(&sim.sense(), &sp, None).unwrap();
+        assert_eq!(o.mode, FlightMode::TakeOff, "recovered: {recovered}");
+        // A take-off still needs a positive set point.
+        fc.kill();
+        let o = fc.step(&sim.sense(), &SetPoints::default(), None).unwrap();
+        assert_eq!(o.mode, FlightMode::MotorsOff);
+    }
+}
+
+/// Defect 3 of issue 13: every numeric field has a physical range, the error names the field,
+/// and the filter parameters are checked whichever filter is selected.
+#[test]
+fn configurations_that_cannot_fly_are_refused_by_name() {
+    type Edit = fn(&mut FlightConfig);
+    let cases: [(Edit, &str); 14] = [
+        (|c| c.nominal_dt_s = 5.0, "nominal_dt_s"),
+        (|c| c.nominal_dt_s = 1e-5, "nominal_dt_s"),
+        (|c| c.dt_max_s = 5.0, "dt_max_s"),
+        (|c| c.height_period_s = 3.4e38, "height_period_s"),
+        (|c| c.takeoff_ramp_s = 3.4e38, "takeoff_ramp_s"),
+        (|c| c.climb_rate_m_s = 1e3, "climb_rate_m_s"),
+        (|c| c.descent_rate_m_s = f32::INFINITY, "descent_rate_m_s"),
+        (|c| c.height_max_m = 100.0, "height_max_m"),
+        (|c| c.landing_cutoff_m = 50.0, "landing_cutoff_m"),
+        (|c| c.failsafe_descent_s = 3.4e38, "failsafe_descent_s"),
+        (|c| c.failsafe_after_rejected = u32::MAX, "failsafe_after_rejected"),
+        (|c| c.fix_timeout_s = 3.4e38, "fix_timeout_s"),
+        (
+            |c| {
+                c.attitude_estimator = AttitudeEstimator::HighPass {
+                    time_constant_s: 3.4e38,
+                }
+            },
+            "attitude_estimator.time_constant_s",
+        ),
+        (
+            |c| {
+                c.position_filter = quad_control::PositionFilterKind::LowPass {
+                    position_time_constant_s: 0.05,
+                    velocity_time_constant_s: 3.4e38,
+                }
+            },
+            "position_filter.velocity_time_constant_s",
+        ),
+    ];
+    for (edit, field) in cases {
+        let mut c = FlightConfig::ardrone();
+        edit(&mut c);
+        assert_eq!(
+            c.validate(),
+            Err(FlightError::InvalidConfig { field }),
+            "{field}"
+        );
+        assert_eq!(
+            FlightController::new(c).unwrap_err(),
+            FlightError::InvalidConfig { field }
+        );
+    }
+    // A Kalman filter's own parameters are checked by `validate` too, not only by `new`.
+    let mut c = FlightConfig::ardrone();
+    let mut k = quad_control::AngleBiasKalmanConfig::default();
+    k.measurement_std_rad = f32::NAN;
+    c.attitude_estimator = AttitudeEstimator::Kalman(k);
+    assert!(matches!(c.validate(), Err(FlightError::Estimator(_))));
+    // The ranges' ends are valid.
+    let mut c = FlightConfig::ardrone();
+    c.nominal_dt_s = c.dt_max_s;
+    c.attitude_estimator = AttitudeEstimator::Complementary {
+        time_constant_s: 1e4,
+    };
+    assert!(FlightController::new(c).is_ok());
+}
+
+/// Defect 4 of issue 13: a new height outside the altimeter's range `[0, MAX_HEIGHT_M]` is
+/// refused by name (0 and the ground band below 0.26 m are accepted: the real sonar reads
+/// there on the ground); a sample without a new height carries none to check.
+#[test]
+fn heights_outside_the_altimeters_range_are_refused() {
+    let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+    let sample = |h: Option<f32>| ImuSample {
+        accel_g: [0.0, 0.0, 1.0],
+        height_m: h,
+        dt_s: 0.005,
+        ..ImuSample::default()
+    };
+    let sp = SetPoints::default();
+    for h in [-1e-6, -50.0, quad_control::MAX_HEIGHT_M + 0.01, 3.4e38] {
+        let r = fc.step(&sample(Some(h)), &sp, None).unwrap_err();
+        assert_eq!(r.error, FlightError::HeightOutOfRange, "{h}");
+    }
+    let r = fc.step(&sample(Some(f32::NAN)), &sp, None).unwrap_err();
+    assert_eq!(r.error, FlightError::NonFiniteSample);
+    for h in [0.0, 0.1, 0.26, quad_control::MAX_HEIGHT_M] {
+        let o = fc.step(&sample(Some(h)), &sp, None).unwrap();
+        assert_eq!(o.estimate.height_m, h);
+    }
+    let o = fc.step(&sample(None), &sp, None).unwrap();
+    assert_eq!(o.estimate.height_m, quad_control::MAX_HEIGHT_M, "held");
+}
+
+/// `FlightOutput::setpoint_clamped` reports a clamped height or tilt set point.
+#[test]
+fn clamped_set_points_are_reported() {
+    let config = FlightConfig::ardrone();
+    let mut fc = FlightController::new(config).unwrap();
+    let s = ImuSample {
+        accel_g: [0.0, 0.0, 1.0],
+        height_m: Some(0.3),
+        dt_s: 0.005,
+        ..ImuSample::default()
+    };
+    let lim = config.max_tilt_setpoint_rad;
+    let sp = |height_m: f32, roll_rad: f32, pitch_rad: f32, position: bool| SetPoints {
+        height_m,
+        roll_rad,
+        pitch_rad,
+        position_m: position.then_some([0.0, 0.0]),
+        ..SetPoints::default()
+    };
+    for (p, clamped) in [
+        (sp(1.0, 0.0, 0.0, false), false),
+        (sp(0.0, 0.0, 0.0, false), false),
+        (sp(-1.0, 0.0, 0.0, false), false),
+        (sp(config.height_max_m, lim, -lim, false), false),
+        (sp(config.height_max_m + 0.1, 0.0, 0.0, false), true),
+        (sp(config.height_min_m - 0.1, 0.0, 0.0, false), true),
+        (sp(1.0, lim * 1.01, 0.0, false), true),
+        (sp(1.0, 0.0, -lim * 1.01, false), true),
+        // With a position set point the user's tilt is not flown, so not clamped.
+        (sp(1.0, 1.0, 1.0, true), false),
+    ] {
+        let o = fc.step(&s, &p, None).unwrap();
+        assert_eq!(o.setpoint_clamped, clamped, "{p:?}");
+    }
+}
+
+/// `reject_sample` counts a sample that never arrived exactly as a rejected one: the same
+/// outputs, the same failsafe, step by step.
+#[test]
+fn reject_sample_counts_like_a_rejected_sample() {
+    let config = FlightConfig::ardrone();
+    let mut fc = FlightController::new(config).unwrap();
+    let mut sim = Sim::on_ground();
+    let sp = SetPoints {
+        height_m: 1.0,
+        ..SetPoints::default()
+    };
+    run(&mut fc, &mut sim, &sp, 6.0);
+    let (mut a, mut b) = (fc, fc);
+    let mut bad = sim.sense();
+    bad.dt_s = f32::NAN;
+    let steps = config.failsafe_after_rejected as usize
+        + (config.failsafe_descent_s / config.nominal_dt_s) as usize
+        + 5;
+    let mut modes = Vec::new();
+    for _ in 0..steps {
+        let oa = a.reject_sample();
+        let ob = b.step(&bad, &sp, None).unwrap_err().output;
+        assert_eq!(oa, ob);
+        modes.push(oa.mode);
+    }
+    assert_eq!(a, b);
+    assert!(modes.contains(&FlightMode::Failsafe));
+    assert_eq!(modes.last(), Some(&FlightMode::MotorsOff));
 }

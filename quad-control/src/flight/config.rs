@@ -90,7 +90,7 @@ pub struct FlightConfig {
     /// Period of the altimeter's new heights, s, in `[1e-3, 1]` (40 ms: 25 Hz), for the
     /// regression derivative.
     pub height_period_s: f32,
-    /// Smallest accepted `dt_s`, s, in `[1e-6, dt_max_s]`.
+    /// Smallest accepted `dt_s`, s, in `[1e-6, 1]` and at most `dt_max_s`.
     pub dt_min_s: f32,
     /// Largest accepted `dt_s`, s, in `[dt_min_s, 1]` (default 0.1 s).
     pub dt_max_s: f32,
@@ -198,8 +198,8 @@ impl FlightConfig {
         let above = |x: f32, lo: f32, hi: f32| x > lo && x <= hi;
         let pwm = f32::from(PWM_FULL_SCALE);
         let checks: [(bool, &'static str); 16] = [
-            (within(self.dt_max_s, 1e-6, 1.0), "dt_max_s"),
-            (within(self.dt_min_s, 1e-6, self.dt_max_s), "dt_min_s"),
+            (within(self.dt_min_s, 1e-6, 1.0), "dt_min_s"),
+            (within(self.dt_max_s, self.dt_min_s, 1.0), "dt_max_s"),
             (
                 within(self.nominal_dt_s, self.dt_min_s, self.dt_max_s),
                 "nominal_dt_s",

@@ -16,6 +16,7 @@ compile_error!(
 #[cfg(feature = "std")]
 extern crate std;
 
+mod euler_rates;
 mod model;
 mod motor;
 mod params;
@@ -23,6 +24,7 @@ mod rotation;
 mod rotor;
 mod state;
 
+pub use euler_rates::RollPitchTrig;
 pub use model::{Model, StepError};
 pub use motor::{GearRatio, MotorMap, MotorMapError, rad_s_from_rpm, rpm_from_rad_s};
 pub use params::{

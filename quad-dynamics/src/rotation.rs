@@ -42,8 +42,11 @@ pub enum RotationError {
     /// The Euler-rate map T (equation 2.8) is singular: `|cos(pitch)|` is below the threshold
     /// (gimbal lock at pitch = +-pi/2, where roll and yaw rates are not defined).
     GimbalLock,
-    /// An angle was NaN or infinite.
+    /// An angle (or, for [`crate::RollPitchTrig::euler_rates`], a rate, sine or cosine) was NaN
+    /// or infinite.
     NonFinite,
+    /// Finite inputs gave Euler rates beyond the range of the float type.
+    Overflow,
 }
 
 impl fmt::Display for RotationError {
@@ -52,7 +55,8 @@ impl fmt::Display for RotationError {
             Self::GimbalLock => f.write_str(
                 "Euler-rate map singular: pitch is at +-90 degrees (gimbal lock), cos(pitch) ~ 0",
             ),
-            Self::NonFinite => f.write_str("Euler angle is NaN or infinite"),
+            Self::NonFinite => f.write_str("Euler angle or rate is NaN or infinite"),
+            Self::Overflow => f.write_str("Euler rates overflow the float range"),
         }
     }
 }
@@ -285,8 +289,17 @@ impl<T: RealField + Copy> EulerAngles<T> {
 
 /// An angle (rad) wrapped into (-pi, pi]: `x - 2 pi k` for the integer k that lands there.
 ///
+/// The one definition of the angle wrap in the crate family, for f64 (the plant) and f32 (the
+/// firmware path: yaw and the yaw error of the flight step).
+///
+/// The remainder of `x` by `2 pi` (as rounded to `T`) is computed exactly, as C's `fmod` does,
+/// then folded into (-pi, pi] by one addition or subtraction of `2 pi`, which rounds once: the
+/// result is within half an ulp of pi of the true wrap of `x`. The remainder uses only exact
+/// doublings, halvings and Sterbenz subtractions (no `%`, which on the firmware target calls
+/// a `fmodf` that drags in the panic machinery), and no libm.
+///
 /// Idempotent (`wrap_angle(wrap_angle(x)) == wrap_angle(x)` exactly: an angle already in range
-/// is returned unchanged). Accurate to a few ulp of `|x|`; NaN and infinities give NaN.
+/// is returned unchanged). NaN and infinities give NaN.
 ///
 /// # Example
 /// ```
@@ -306,20 +319,34 @@ pub fn wrap_angle<T: RealField + Copy>(x: T) -> T {
         return x * T::zero(); // NaN for NaN and for +-inf
     }
     let two_pi = T::two_pi();
-    let a = pi - x;
-    let mut r = a - two_pi * (a / two_pi).floor();
-    // Rounding can leave r a hair outside [0, 2 pi): fold it back.
-    if r < T::zero() {
+    let mut r = exact_remainder(x, two_pi);
+    if r > pi {
+        r -= two_pi;
+    } else if r <= -pi {
         r += two_pi;
     }
-    if r >= two_pi {
-        r -= two_pi;
+    r
+}
+
+/// `x - y trunc(x / y)` exactly (C's `fmod`), for finite `x` and finite `y > 0`: the remainder
+/// of a float by a float is representable, and each step below is exact. `y 2^k` (a doubling
+/// or halving never rounds) is subtracted whenever it fits, and `r - s` with `s <= r < 2 s` is
+/// exact (Sterbenz). At most one pass per binary exponent between `x` and `y`.
+fn exact_remainder<T: RealField + Copy>(x: T, y: T) -> T {
+    let two = T::one() + T::one();
+    let mut r = x.abs();
+    let mut s = y;
+    // Largest y 2^k <= r (a doubling past the range gives inf, which is not <= r).
+    while s * two <= r {
+        s *= two;
     }
-    if r < T::zero() {
-        r = T::zero();
+    while r >= y {
+        if s <= r {
+            r -= s;
+        }
+        s /= two;
     }
-    // pi - r is exact for r in [pi/2, 2 pi] (Sterbenz), so the result is in (-pi, pi].
-    pi - r
+    if x < T::zero() { -r } else { r }
 }
 
 /// The elementary rotation matrices of Appendix A (A.1 to A.3) in the body-to-earth sense,

@@ -107,7 +107,7 @@ forward_angle_estimator!(ArDroneKalman, set_angle);
 
 /// Any of the local angle filters, chosen at run time (the thesis compares them in section
 /// 5.3 and flies the high-pass integrator). `Copy`; its size is that of the largest variant
-/// plus the tag (60 bytes).
+/// plus the tag.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub enum AngleFilter {

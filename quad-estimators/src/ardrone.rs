@@ -75,7 +75,6 @@ impl ArDroneKalmanConfig {
 ///   `dt = 0`, call only [`correct`](Self::correct) (its prediction is the identity at
 ///   `dt = 0`).
 /// - Large `dt`: used as given, like the driver.
-/// - Size: 40 bytes.
 ///
 /// # Example
 /// ```

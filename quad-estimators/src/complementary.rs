@@ -27,7 +27,6 @@ use crate::first_order::{Cached, FirstOrder};
 ///   innovation.
 /// - Large `dt`: steps longer than `2 tau` use `T = 2 tau`, so after a dropped run of samples
 ///   the estimate moves to (close to) the accelerometer angle rather than ringing.
-/// - Size: 44 bytes.
 ///
 /// # Example
 /// ```
@@ -228,7 +227,6 @@ impl ComplementaryFilter {
 /// - Large `dt`: `T` is clamped to `2 tau` in `alpha` (so `alpha <= 1`): after a long gap the
 ///   estimate is the accelerometer angle.
 /// - The first update after [`new`](Self::new) starts at the accelerometer angle.
-/// - Size: 32 bytes.
 ///
 /// # Example
 /// ```

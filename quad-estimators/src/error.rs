@@ -32,6 +32,9 @@ pub enum EstimatorError {
     /// The step would have produced a non-finite state (overflow from huge but finite inputs
     /// or time step); nothing was changed.
     NonFiniteResult,
+    /// A finite measurement outside the filter's documented plausible range (each filter
+    /// states its range as an associated constant or in its configuration).
+    MeasurementOutOfRange,
     /// The measurement carries no information (an accelerometer vector of zero length: free
     /// fall).
     DegenerateMeasurement,
@@ -50,6 +53,9 @@ impl fmt::Display for EstimatorError {
             Self::InvalidParameter { name } => write!(f, "parameter `{name}` is out of range"),
             Self::NonFiniteResult => {
                 f.write_str("step would produce a non-finite state; state unchanged")
+            }
+            Self::MeasurementOutOfRange => {
+                f.write_str("measurement is outside the filter's plausible range")
             }
             Self::DegenerateMeasurement => {
                 f.write_str("measurement carries no information (zero-length acceleration)")

@@ -23,7 +23,6 @@ use crate::first_order::{Cached, FirstOrder};
 ///   samples the angle settles to `tau` times the mean of the last two rates (what the
 ///   continuous filter approaches after a long time) instead of ringing.
 /// - The first update after [`new`](Self::new) uses `g_{k-1} = g_k` (no previous rate).
-/// - Size: 28 bytes.
 ///
 /// # Example
 /// ```
@@ -107,7 +106,7 @@ impl HighPassGyroIntegrator {
     /// [`EstimatorError::NonFiniteResult`]; the state is then unchanged.
     #[inline]
     pub fn update(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
-        // The checks cost two compares on the hot path, with the documented errors unchanged:
+        // The common case needs only the period compare, with the documented errors unchanged:
         // a `dt_s` equal to the fixed period (> 0, finite) needs no other check, and a
         // non-finite rate makes the angle non-finite (`tau b > 0` multiplies it; the state is
         // finite), so one finiteness check of the result covers the rate as well, the cold

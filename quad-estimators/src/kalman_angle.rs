@@ -144,7 +144,6 @@ impl AngleBiasKalmanConfig {
 ///   `dt² P_bb + ARW² dt`, so after a dropped run of samples the next accelerometer angle
 ///   dominates. If a step would overflow `f32` it is refused
 ///   ([`EstimatorError::NonFiniteResult`]) and nothing changes.
-/// - Size: 60 bytes.
 ///
 /// # Example
 /// ```

@@ -40,7 +40,7 @@ pub use position_complementary::{
     GRAVITY_M_S2, PositionComplementaryConfig, PositionComplementaryFilter, horizontal_acceleration,
 };
 pub use position_kalman::{CameraAxis, PositionKalman, PositionKalmanConfig};
-pub use regression::{RegressionDerivative, TimedRegressionDerivative};
+pub use regression::{REGRESSION_MAX_ABS_SAMPLE, RegressionDerivative, TimedRegressionDerivative};
 pub use tilt::AccelTilt;
 
 /// Position and velocity on one earth axis: the output of the global filters.

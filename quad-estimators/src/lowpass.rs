@@ -18,7 +18,6 @@ use crate::first_order::{Cached, FirstOrder};
 /// - Large `dt`: steps longer than `2 tau` use `T = 2 tau` (`a = 0`): after a dropped run of
 ///   samples longer than twice the time constant the output is the mean of the last two
 ///   measurements, the old estimate is forgotten, and no ringing occurs.
-/// - Size: 32 bytes.
 ///
 /// # Example
 /// ```
@@ -202,7 +201,6 @@ impl LowPass {
 ///   initial velocity 0 (or the value given to [`reset`](Self::reset)).
 /// - Large `dt`: `T` in the pole is clamped to `2 tau` (`a = 0`), so after a gap longer than
 ///   twice the time constant the velocity is the plain difference quotient across the gap.
-/// - Size: 28 bytes.
 ///
 /// # Example
 /// ```
@@ -356,8 +354,6 @@ impl LowPassDerivative {
 
 /// The thesis' global low-pass estimator on one camera axis: [`LowPass`] on the position
 /// (4.27) and [`LowPassDerivative`] for the velocity (4.29), each with its own time constant.
-///
-/// Size: 60 bytes.
 ///
 /// # Example
 /// ```

@@ -126,7 +126,6 @@ impl Tustin {
 /// - Large `dt`: a step of `2 tau` or longer (a dropped run of fixes longer than the filter's
 ///   memory) restarts the filter at the new fix, with the mean velocity across the gap
 ///   (`(z - P_{k-1}) / dt`); the bilinear matrices would otherwise have poles near -1 and ring.
-/// - Size: 72 bytes.
 ///
 /// # Example
 /// ```

@@ -150,7 +150,6 @@ impl PositionKalmanConfig {
 /// - Large `dt`: the prediction is the model's for any `dt` (variance grows as `dt⁴`), so
 ///   after a dropped run of fixes the next reading dominates; a step that would overflow is
 ///   refused ([`EstimatorError::NonFiniteResult`]) and nothing changes.
-/// - Size: 64 bytes.
 ///
 /// # Example
 /// ```

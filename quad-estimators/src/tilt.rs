@@ -16,7 +16,6 @@ use num_traits::Float;
 /// Exact at rest for `|phi| < pi/2` and pitch with `phi = 0` (`atan2(a_x, a_z)` ignores the
 /// roll's `cos phi` on `a_z`; the driver does the same). Any unit works (G or m/s²); the
 /// AR.Drone 2 firmware reports `a_z` about -9.81 m/s² when level, so negate its vector first.
-/// Size: 8 bytes.
 ///
 /// # Example
 /// ```

@@ -249,16 +249,17 @@ fn timed_regression_recovers_after_a_long_gap() {
 
 proptest! {
     #![proptest_config(cfg())]
-    /// An update the regression refuses (its sums or slope overflow) leaves the window exactly
-    /// as it was, whether the window is filling or full; an accepted one changes it. (`update`
-    /// works in place with a copy to undo: this is the undo.)
+    /// An update the regression refuses (a sample beyond the plausible range) leaves the window
+    /// exactly as it was, whether the window is filling or full; an accepted one changes it,
+    /// and within the range nothing is refused (the sums cannot overflow).
     #[test]
     fn a_refused_update_leaves_the_window_as_it_was(
         ys in prop::collection::vec(prop_oneof![
             -1e3f32..1e3,
             Just(f32::MAX),
             Just(-f32::MAX),
-            Just(f32::MAX / 2.0),
+            Just(1.0e6),
+            Just(1.000_001e6),
         ], 1..12),
     ) {
         let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
@@ -268,7 +269,8 @@ proptest! {
                 // (The write position always moves on.)
                 Ok(_) => prop_assert_ne!(d, before, "accepted {} but nothing changed", y),
                 Err(e) => {
-                    prop_assert_eq!(e, quad_estimators::EstimatorError::NonFiniteResult);
+                    prop_assert_eq!(e, quad_estimators::EstimatorError::MeasurementOutOfRange);
+                    prop_assert!(y.abs() > quad_estimators::REGRESSION_MAX_ABS_SAMPLE);
                     prop_assert_eq!(d, before);
                 }
             }
@@ -276,38 +278,100 @@ proptest! {
     }
 }
 
-/// The case above, spelled out: a full window of 1e37 then `f32::MAX` overflows the running
-/// sums, and the window that refused it still gives its old slope (of a constant: zero up to
-/// the rounding of sums of 1e37).
-#[test]
-fn an_overflowing_height_is_refused_without_a_trace() {
-    let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
-    for _ in 0..3 {
-        d.update(1e37).unwrap();
-    }
-    let before = d;
-    assert_eq!(
-        d.update(f32::MAX),
-        Err(quad_estimators::EstimatorError::NonFiniteResult)
-    );
-    assert_eq!(d, before);
-    assert_eq!(d.derivative(), before.derivative());
-    assert!(d.derivative().is_some());
+/// The exact least-squares slope (f64) of the f32 samples `ys` at the f32-accumulated times
+/// `ts` (as the estimator sees them), per second.
+fn ls_slope_f32(ts: &[f32], ys: &[f32]) -> f64 {
+    let x: Vec<f64> = ts.iter().map(|&t| f64::from(t)).collect();
+    let y: Vec<f64> = ys.iter().map(|&v| f64::from(v)).collect();
+    ls_slope(&x, &y)
 }
 
-/// A refused sample does not enter the window, so a first sample of extreme magnitude (accepted:
-/// alone it has no slope) makes every later slope with it overflow, and the window refuses
-/// them all (the documented behaviour of `update`) until a reset starts it over.
+/// Defect 5 of issue 13: on a sonar ramp of 0.8 m + 0.5 m/s at 25 Hz the uncentred running
+/// sums gave the slope 3.6e-4 off (relative) against the exact fit of the same f32 samples.
+/// Centred on the newest sample, it is within 1e-6 over a minute of climb (1500 samples).
 #[test]
-fn a_window_holding_an_extreme_sample_refuses_until_reset() {
-    use quad_estimators::EstimatorError::NonFiniteResult;
-    let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
-    assert_eq!(d.update(3e38), Ok(None));
-    for y in [0.0, 1.0, -1.0] {
-        assert_eq!(d.update(y), Err(NonFiniteResult));
-        assert_eq!(d.len(), 1);
+fn sonar_ramp_slope_within_1e_6_uniform() {
+    fn run<const N: usize>() -> f64 {
+        let t = 0.04_f32;
+        let mut d = RegressionDerivative::<N>::new(t).unwrap();
+        let mut hist = Vec::new();
+        let mut worst = 0.0_f64;
+        for k in 0..1500 {
+            let y = 0.8 + 0.5 * (k as f32 * t);
+            hist.push(y);
+            let v = d.update(y).unwrap();
+            if k + 1 >= N {
+                let idx: Vec<f32> = (0..N).map(|i| i as f32 * t).collect();
+                let want = ls_slope_f32(&idx, &hist[hist.len() - N..]);
+                worst = worst.max((f64::from(v.unwrap()) - want).abs() / want.abs());
+            }
+        }
+        worst
     }
-    d.reset();
-    assert_eq!(d.update(0.0), Ok(None));
-    assert_relative_eq!(d.update(0.04).unwrap().unwrap(), 1.0, max_relative = 1e-6);
+    for (n, worst) in [(3, run::<3>()), (2, run::<2>()), (5, run::<5>())] {
+        eprintln!("N = {n}: relative error {worst:e}");
+        assert!(worst <= 1e-6, "N = {n}: relative error {worst:e}");
+    }
+}
+
+/// The same ramp with jittered timing (seeded, 0.03..0.05 s) through the timed variant
+/// (3.8e-4 relative before the centring), against the exact fit at the times it accumulated.
+#[test]
+fn sonar_ramp_slope_within_1e_6_jittered() {
+    use rand::{RngExt, SeedableRng};
+    fn run<const N: usize>(seed: u64) -> f64 {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let mut d = TimedRegressionDerivative::<N>::new();
+        let (mut t, mut ts, mut ys) = (0.0_f64, Vec::new(), Vec::new());
+        let mut worst = 0.0_f64;
+        for k in 0..1500 {
+            let dt: f32 = rng.random_range(0.03_f32..0.05);
+            if k > 0 {
+                t += f64::from(dt);
+            }
+            let y = (0.8 + 0.5 * t) as f32;
+            ys.push(y);
+            ts.push(t);
+            let v = d.update(y, dt).unwrap();
+            if k + 1 >= N {
+                let x: Vec<f64> = ts[ts.len() - N..].to_vec();
+                let yy: Vec<f64> = ys[ys.len() - N..].iter().map(|&v| f64::from(v)).collect();
+                let want = ls_slope(&x, &yy);
+                worst = worst.max((f64::from(v.unwrap()) - want).abs() / want.abs());
+            }
+        }
+        worst
+    }
+    for (n, worst) in [(4, run::<4>(12)), (5, run::<5>(13)), (3, run::<3>(11))] {
+        eprintln!("N = {n}: relative error {worst:e}");
+        assert!(worst <= 1e-6, "N = {n}: relative error {worst:e}");
+    }
+}
+
+/// A sample beyond the plausible range is refused and touches nothing; one inside it, however
+/// extreme, is forgotten once it has left the window: the slope of the next `N` samples is
+/// exact again (the window does not wedge, as the uncentred sums did on an extreme sample).
+#[test]
+fn an_extreme_sample_is_forgotten_once_it_leaves_the_window() {
+    use quad_estimators::{EstimatorError, REGRESSION_MAX_ABS_SAMPLE};
+    let mut d = RegressionDerivative::<3>::new(0.04).unwrap();
+    let mut w = TimedRegressionDerivative::<3>::new();
+    let before = (d, w);
+    assert_eq!(d.update(3e38), Err(EstimatorError::MeasurementOutOfRange));
+    assert_eq!(w.update(-3e38, 0.04), Err(EstimatorError::MeasurementOutOfRange));
+    assert_eq!((d, w), before);
+    // The largest plausible sample, then an ordinary ramp.
+    assert_eq!(d.update(REGRESSION_MAX_ABS_SAMPLE), Ok(None));
+    assert_eq!(w.update(REGRESSION_MAX_ABS_SAMPLE, 0.04), Ok(None));
+    for k in 0..10 {
+        let y = 1.0 + 0.5 * 0.04 * k as f32;
+        let a = d.update(y).unwrap().unwrap();
+        let b = w.update(y, 0.04).unwrap().unwrap();
+        assert!(a.is_finite() && b.is_finite());
+        if k >= 2 {
+            // Only ramp samples in the window.
+            assert_relative_eq!(a, 0.5, max_relative = 1e-5);
+            assert_relative_eq!(b, 0.5, max_relative = 1e-5);
+        }
+    }
 }

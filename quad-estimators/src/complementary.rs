@@ -3,7 +3,7 @@
 use crate::error::{
     EstimatorError, check_dt, check_input, check_meas, check_positive, check_result,
 };
-use crate::first_order::{Cached, FirstOrder};
+use crate::first_order::{Cached, FirstOrderCore};
 
 /// Complementary filter, bilinear form: high-passed integrated gyro plus low-passed
 /// accelerometer angle (figure 4.4),
@@ -40,8 +40,7 @@ use crate::first_order::{Cached, FirstOrder};
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ComplementaryFilter {
-    tau: f32,
-    cached: Cached<FirstOrder>,
+    core: FirstOrderCore,
     angle: f32,
     started: bool,
     rate_prev: Option<f32>,
@@ -57,19 +56,18 @@ impl ComplementaryFilter {
     /// # Errors
     /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
     pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
-        check_positive(time_constant_s, "time_constant_s")?;
-        Ok(Self {
-            tau: time_constant_s,
-            cached: Cached {
-                period_s: 0.0,
-                coeffs: FirstOrder { a: 0.0, b: 0.0 },
-            },
+        Ok(Self::with_core(FirstOrderCore::new(time_constant_s)?))
+    }
+
+    fn with_core(core: FirstOrderCore) -> Self {
+        Self {
+            core,
             angle: 0.0,
             started: false,
             rate_prev: None,
             accel_prev: None,
             dev: 0.0,
-        })
+        }
     }
 
     /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`.
@@ -80,18 +78,15 @@ impl ComplementaryFilter {
         time_constant_s: f32,
         sample_period_s: f32,
     ) -> Result<Self, EstimatorError> {
-        let mut f = Self::new(time_constant_s)?;
-        check_positive(sample_period_s, "sample_period_s")?;
-        f.cached = Cached {
-            period_s: sample_period_s,
-            coeffs: FirstOrder::new(time_constant_s, sample_period_s),
-        };
-        Ok(f)
+        Ok(Self::with_core(FirstOrderCore::with_sample_period(
+            time_constant_s,
+            sample_period_s,
+        )?))
     }
 
     /// The crossover time constant in seconds.
     pub fn time_constant_s(&self) -> f32 {
-        self.tau
+        self.core.tau
     }
 
     /// The current angle estimate in rad.
@@ -134,14 +129,6 @@ impl ComplementaryFilter {
         self.dev = 0.0;
     }
 
-    fn coeffs(&self, dt: f32) -> FirstOrder {
-        if dt == self.cached.period_s {
-            self.cached.coeffs
-        } else {
-            FirstOrder::new(self.tau, dt)
-        }
-    }
-
     /// Fuses gyro rate `rate_rad_s` and accelerometer angle `accel_angle_rad` over `dt_s`.
     ///
     /// # Errors
@@ -158,7 +145,7 @@ impl ComplementaryFilter {
         check_meas(accel_angle_rad)?;
         check_dt(dt_s)?;
         let dev = if self.started {
-            let c = self.coeffs(dt_s);
+            let c = self.core.coeffs(dt_s);
             let gp = self.rate_prev.unwrap_or(rate_rad_s);
             let (reference, d) = match self.accel_prev {
                 Some(ap) => (ap, self.dev),
@@ -167,7 +154,7 @@ impl ComplementaryFilter {
             // With a + 2 b = 1 and D = A_{k-1} - A_k:
             // Theta_k - A_k = a (Theta_{k-1} - A_{k-1} + D) + b D + tau b (g_k + g_{k-1}).
             let delta = reference - accel_angle_rad;
-            c.a * (d + delta) + c.b * delta + self.tau * c.b * (rate_rad_s + gp)
+            c.a * (d + delta) + c.b * delta + self.core.tau * c.b * (rate_rad_s + gp)
         } else {
             0.0
         };
@@ -186,7 +173,7 @@ impl ComplementaryFilter {
     /// # Errors
     /// As `update`; [`EstimatorError::InvalidTimeStep`] without a fixed period.
     pub fn step(&mut self, rate_rad_s: f32, accel_angle_rad: f32) -> Result<f32, EstimatorError> {
-        self.update(rate_rad_s, accel_angle_rad, self.cached.period_s)
+        self.update(rate_rad_s, accel_angle_rad, self.core.cached.period_s)
     }
 
     /// No accelerometer angle this sample: the bilinear step with the missing `A_k` taken
@@ -199,11 +186,11 @@ impl ComplementaryFilter {
     pub fn predict(&mut self, rate_rad_s: f32, dt_s: f32) -> Result<f32, EstimatorError> {
         check_input(rate_rad_s)?;
         check_dt(dt_s)?;
-        let t = dt_s.min(2.0 * self.tau);
+        let t = dt_s.min(2.0 * self.core.tau);
         let gp = self.rate_prev.unwrap_or(rate_rad_s);
         let ap = self.accel_prev.unwrap_or(self.angle);
-        let angle = ((2.0 * self.tau - t) * self.angle + t * ap + self.tau * t * (rate_rad_s + gp))
-            / (2.0 * self.tau);
+        let angle = ((2.0 * self.core.tau - t) * self.angle + t * ap + self.core.tau * t * (rate_rad_s + gp))
+            / (2.0 * self.core.tau);
         check_result(&[angle])?;
         self.angle = angle;
         self.started = true;

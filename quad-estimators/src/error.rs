@@ -35,6 +35,8 @@ pub enum EstimatorError {
     /// A finite measurement outside the filter's documented plausible range (each filter
     /// states its range as an associated constant or in its configuration).
     MeasurementOutOfRange,
+    /// A finite input signal (acceleration) outside the filter's documented plausible range.
+    InputOutOfRange,
     /// The measurement carries no information (an accelerometer vector of zero length: free
     /// fall).
     DegenerateMeasurement,
@@ -56,6 +58,9 @@ impl fmt::Display for EstimatorError {
             }
             Self::MeasurementOutOfRange => {
                 f.write_str("measurement is outside the filter's plausible range")
+            }
+            Self::InputOutOfRange => {
+                f.write_str("input signal is outside the filter's plausible range")
             }
             Self::DegenerateMeasurement => {
                 f.write_str("measurement carries no information (zero-length acceleration)")
@@ -123,5 +128,36 @@ pub(crate) fn check_result(values: &[f32]) -> Result<(), EstimatorError> {
         Ok(())
     } else {
         Err(EstimatorError::NonFiniteResult)
+    }
+}
+
+/// Largest magnitude of a position fix the position filters accept, m: far beyond any camera
+/// or indoor area (the thesis' Kinect sees a few metres), yet small enough that no filter
+/// state driven by plausible fixes and accelerations can approach the f32 range. A fix beyond
+/// it is refused ([`EstimatorError::MeasurementOutOfRange`]) and touches no state.
+pub const MAX_POSITION_FIX_M: f32 = 1.0e4;
+
+/// Largest magnitude of an acceleration input the position filters accept, m/s² (about
+/// 100 g: far beyond what a quadrotor's tilt can give, whose horizontal acceleration is
+/// `g tan(tilt)`). A larger one is refused ([`EstimatorError::InputOutOfRange`]).
+pub const MAX_ACCELERATION_M_S2: f32 = 1.0e3;
+
+/// `Ok(())` for a finite position fix within [`MAX_POSITION_FIX_M`].
+pub(crate) fn check_position_fix(z: f32) -> Result<(), EstimatorError> {
+    check_meas(z)?;
+    if z.abs() <= MAX_POSITION_FIX_M {
+        Ok(())
+    } else {
+        Err(EstimatorError::MeasurementOutOfRange)
+    }
+}
+
+/// `Ok(())` for a finite acceleration within [`MAX_ACCELERATION_M_S2`].
+pub(crate) fn check_acceleration(a: f32) -> Result<(), EstimatorError> {
+    check_input(a)?;
+    if a.abs() <= MAX_ACCELERATION_M_S2 {
+        Ok(())
+    } else {
+        Err(EstimatorError::InputOutOfRange)
     }
 }

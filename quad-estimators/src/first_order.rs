@@ -1,5 +1,7 @@
 //! Bilinear (Tustin) coefficients shared by the first-order filters.
 
+use crate::error::{EstimatorError, check_positive};
+
 /// Coefficients of the bilinear transform of `1 / (tau s + 1)` at step `T`:
 /// `y_k = a y_{k-1} + b (u_k + u_{k-1})` with `a = (2 tau - T) / (2 tau + T)`,
 /// `b = T / (2 tau + T)` (so `a + 2 b = 1`, unit DC gain).
@@ -30,4 +32,62 @@ impl FirstOrder {
 pub(crate) struct Cached<C> {
     pub(crate) period_s: f32,
     pub(crate) coeffs: C,
+}
+
+/// The part every fixed-period first-order filter shares: its time constant, validated once,
+/// and the bilinear coefficients precomputed for an optional fixed sample period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FirstOrderCore {
+    pub(crate) tau: f32,
+    pub(crate) cached: Cached<FirstOrder>,
+}
+
+impl FirstOrderCore {
+    /// Time constant `time_constant_s` (> 0, finite), no fixed period.
+    pub(crate) fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
+        check_positive(time_constant_s, "time_constant_s")?;
+        Ok(Self {
+            tau: time_constant_s,
+            cached: Cached {
+                period_s: 0.0,
+                coeffs: FirstOrder { a: 0.0, b: 0.0 },
+            },
+        })
+    }
+
+    /// As [`FirstOrderCore::new`], with coefficients for `sample_period_s` (> 0, finite).
+    pub(crate) fn with_sample_period(
+        time_constant_s: f32,
+        sample_period_s: f32,
+    ) -> Result<Self, EstimatorError> {
+        let mut c = Self::new(time_constant_s)?;
+        check_positive(sample_period_s, "sample_period_s")?;
+        c.cached = Cached {
+            period_s: sample_period_s,
+            coeffs: FirstOrder::new(time_constant_s, sample_period_s),
+        };
+        Ok(c)
+    }
+
+    /// The thesis' tuning form (4.28, 4.30): the pole `alpha = (2 tau - T) / (2 tau + T)` in
+    /// `[0, 1)` at the fixed period `T`, so `tau = T (1 + alpha) / (2 (1 - alpha))`.
+    pub(crate) fn from_alpha(alpha: f32, sample_period_s: f32) -> Result<Self, EstimatorError> {
+        if !(alpha.is_finite() && (0.0..1.0).contains(&alpha)) {
+            return Err(EstimatorError::InvalidParameter { name: "alpha" });
+        }
+        check_positive(sample_period_s, "sample_period_s")?;
+        Self::with_sample_period(
+            sample_period_s * (1.0 + alpha) / (2.0 * (1.0 - alpha)),
+            sample_period_s,
+        )
+    }
+
+    /// The coefficients for step `dt` (the precomputed ones at the fixed period).
+    pub(crate) fn coeffs(&self, dt: f32) -> FirstOrder {
+        if dt == self.cached.period_s {
+            self.cached.coeffs
+        } else {
+            FirstOrder::new(self.tau, dt)
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! Gyro integration through a first-order high-pass (thesis 4.7 to 4.9; section 4.2.2).
 
-use crate::error::{EstimatorError, check_dt, check_input, check_meas, check_positive};
-use crate::first_order::{Cached, FirstOrder};
+use crate::error::{EstimatorError, check_dt, check_input, check_meas};
+use crate::first_order::{FirstOrder, FirstOrderCore};
 
 /// Angle from the gyro rate through a high-pass and an integrator (figure 4.2):
 /// `Theta(s) = tau s/(tau s + 1) * G(s)/s = tau / (tau s + 1) * G(s)` (4.7), discretised
@@ -37,8 +37,7 @@ use crate::first_order::{Cached, FirstOrder};
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HighPassGyroIntegrator {
-    tau: f32,
-    cached: Cached<FirstOrder>,
+    core: FirstOrderCore,
     angle: f32,
     rate_prev: Option<f32>,
 }
@@ -49,16 +48,15 @@ impl HighPassGyroIntegrator {
     /// # Errors
     /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
     pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
-        check_positive(time_constant_s, "time_constant_s")?;
-        Ok(Self {
-            tau: time_constant_s,
-            cached: Cached {
-                period_s: 0.0,
-                coeffs: FirstOrder { a: 0.0, b: 0.0 },
-            },
+        Ok(Self::with_core(FirstOrderCore::new(time_constant_s)?))
+    }
+
+    fn with_core(core: FirstOrderCore) -> Self {
+        Self {
+            core,
             angle: 0.0,
             rate_prev: None,
-        })
+        }
     }
 
     /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`.
@@ -69,18 +67,15 @@ impl HighPassGyroIntegrator {
         time_constant_s: f32,
         sample_period_s: f32,
     ) -> Result<Self, EstimatorError> {
-        let mut f = Self::new(time_constant_s)?;
-        check_positive(sample_period_s, "sample_period_s")?;
-        f.cached = Cached {
-            period_s: sample_period_s,
-            coeffs: FirstOrder::new(time_constant_s, sample_period_s),
-        };
-        Ok(f)
+        Ok(Self::with_core(FirstOrderCore::with_sample_period(
+            time_constant_s,
+            sample_period_s,
+        )?))
     }
 
     /// The time constant in seconds.
     pub fn time_constant_s(&self) -> f32 {
-        self.tau
+        self.core.tau
     }
 
     /// The current angle estimate in rad.
@@ -111,16 +106,16 @@ impl HighPassGyroIntegrator {
         // non-finite rate makes the angle non-finite (`tau b > 0` multiplies it; the state is
         // finite), so one finiteness check of the result covers the rate as well, the cold
         // path then telling which error it was (the rate's first, as the checks' order was).
-        let c = if dt_s == self.cached.period_s && dt_s > 0.0 {
-            self.cached.coeffs
+        let c = if dt_s == self.core.cached.period_s && dt_s > 0.0 {
+            self.core.cached.coeffs
         } else {
             if let Err(e) = check_dt(dt_s) {
                 return Err(input_error(rate_rad_s).unwrap_or(e));
             }
-            FirstOrder::new(self.tau, dt_s)
+            FirstOrder::new(self.core.tau, dt_s)
         };
         let gp = self.rate_prev.unwrap_or(rate_rad_s);
-        let angle = c.a * self.angle + self.tau * c.b * (rate_rad_s + gp);
+        let angle = c.a * self.angle + self.core.tau * c.b * (rate_rad_s + gp);
         if !angle.is_finite() {
             return Err(input_error(rate_rad_s).unwrap_or(EstimatorError::NonFiniteResult));
         }
@@ -135,7 +130,7 @@ impl HighPassGyroIntegrator {
     /// As `update`; [`EstimatorError::InvalidTimeStep`] without a fixed period.
     #[inline]
     pub fn step(&mut self, rate_rad_s: f32) -> Result<f32, EstimatorError> {
-        self.update(rate_rad_s, self.cached.period_s)
+        self.update(rate_rad_s, self.core.cached.period_s)
     }
 }
 

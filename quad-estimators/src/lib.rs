@@ -24,6 +24,7 @@ mod first_order;
 mod highpass;
 mod kalman_angle;
 mod lowpass;
+mod pairs;
 mod position_complementary;
 mod position_kalman;
 mod regression;
@@ -32,10 +33,11 @@ mod tilt;
 pub use angle_estimator::{AngleEstimator, AngleFilter};
 pub use ardrone::{ArDroneKalman, ArDroneKalmanConfig};
 pub use complementary::{AlphaComplementaryFilter, ComplementaryFilter};
-pub use error::EstimatorError;
+pub use error::{EstimatorError, MAX_ACCELERATION_M_S2, MAX_POSITION_FIX_M};
 pub use highpass::HighPassGyroIntegrator;
 pub use kalman_angle::{AngleBiasKalman, AngleBiasKalmanConfig, CovarianceUpdate};
 pub use lowpass::{LowPass, LowPassDerivative, LowPassPositionFilter};
+pub use pairs::{AttitudePair, PositionPair};
 pub use position_complementary::{
     GRAVITY_M_S2, PositionComplementaryConfig, PositionComplementaryFilter, horizontal_acceleration,
 };

@@ -1,8 +1,10 @@
 //! Global low-pass filters on camera positions (thesis 4.27 to 4.30; section 4.4.1).
 
 use crate::PositionVelocity;
-use crate::error::{EstimatorError, check_dt, check_meas, check_positive, check_result};
-use crate::first_order::{Cached, FirstOrder};
+use crate::error::{
+    EstimatorError, check_dt, check_meas, check_position_fix, check_positive, check_result,
+};
+use crate::first_order::FirstOrderCore;
 
 /// First-order low-pass `FP(s) = P(s) / (tau s + 1)` (figure 4.7), discretised exactly by the
 /// bilinear transform (4.8):
@@ -32,8 +34,7 @@ use crate::first_order::{Cached, FirstOrder};
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LowPass {
-    tau: f32,
-    cached: Cached<FirstOrder>,
+    core: FirstOrderCore,
     y: f32,
     /// Previous input; `None` until primed.
     u_prev: Option<f32>,
@@ -48,17 +49,16 @@ impl LowPass {
     /// # Errors
     /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
     pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
-        check_positive(time_constant_s, "time_constant_s")?;
-        Ok(Self {
-            tau: time_constant_s,
-            cached: Cached {
-                period_s: 0.0,
-                coeffs: FirstOrder { a: 0.0, b: 0.0 },
-            },
+        Ok(Self::with_core(FirstOrderCore::new(time_constant_s)?))
+    }
+
+    fn with_core(core: FirstOrderCore) -> Self {
+        Self {
+            core,
             y: 0.0,
             u_prev: None,
             dev: 0.0,
-        })
+        }
     }
 
     /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`, used by
@@ -70,13 +70,10 @@ impl LowPass {
         time_constant_s: f32,
         sample_period_s: f32,
     ) -> Result<Self, EstimatorError> {
-        let mut f = Self::new(time_constant_s)?;
-        check_positive(sample_period_s, "sample_period_s")?;
-        f.cached = Cached {
-            period_s: sample_period_s,
-            coeffs: FirstOrder::new(time_constant_s, sample_period_s),
-        };
-        Ok(f)
+        Ok(Self::with_core(FirstOrderCore::with_sample_period(
+            time_constant_s,
+            sample_period_s,
+        )?))
     }
 
     /// The thesis' tuning form (4.28): `alpha_1 = (2 tau - T) / (2 tau + T)` in `[0, 1)` at the
@@ -93,19 +90,15 @@ impl LowPass {
     /// approx::assert_relative_eq!(lp.time_constant_s(), 0.05 * 1.8 / 0.4, max_relative = 1e-6);
     /// ```
     pub fn from_alpha(alpha: f32, sample_period_s: f32) -> Result<Self, EstimatorError> {
-        if !(alpha.is_finite() && (0.0..1.0).contains(&alpha)) {
-            return Err(EstimatorError::InvalidParameter { name: "alpha" });
-        }
-        check_positive(sample_period_s, "sample_period_s")?;
-        Self::with_sample_period(
-            sample_period_s * (1.0 + alpha) / (2.0 * (1.0 - alpha)),
+        Ok(Self::with_core(FirstOrderCore::from_alpha(
+            alpha,
             sample_period_s,
-        )
+        )?))
     }
 
     /// The time constant in seconds.
     pub fn time_constant_s(&self) -> f32 {
-        self.tau
+        self.core.tau
     }
 
     /// The current output.
@@ -132,14 +125,6 @@ impl LowPass {
         self.dev = 0.0;
     }
 
-    fn coeffs(&self, dt: f32) -> FirstOrder {
-        if dt == self.cached.period_s {
-            self.cached.coeffs
-        } else {
-            FirstOrder::new(self.tau, dt)
-        }
-    }
-
     /// Filters measurement `u` taken `dt_s` seconds after the previous one; returns the output.
     ///
     /// # Errors
@@ -151,7 +136,7 @@ impl LowPass {
         let dev = match self.u_prev {
             None => 0.0,
             Some(up) => {
-                let c = self.coeffs(dt_s);
+                let c = self.core.coeffs(dt_s);
                 // With a + 2 b = 1: y_k - u_k = a (y_{k-1} - u_k) + b (u_{k-1} - u_k).
                 let delta = up - u;
                 c.a * (self.dev + delta) + c.b * delta
@@ -171,7 +156,7 @@ impl LowPass {
     /// # Errors
     /// As `update`; [`EstimatorError::InvalidTimeStep`] if the filter has no fixed period.
     pub fn step(&mut self, u: f32) -> Result<f32, EstimatorError> {
-        self.update(u, self.cached.period_s)
+        self.update(u, self.core.cached.period_s)
     }
 
     /// No measurement this sample: the output is held (zero innovation: the missing input is
@@ -214,8 +199,7 @@ impl LowPass {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LowPassDerivative {
-    tau: f32,
-    cached: Cached<FirstOrder>,
+    core: FirstOrderCore,
     v: f32,
     p_prev: Option<f32>,
 }
@@ -226,16 +210,15 @@ impl LowPassDerivative {
     /// # Errors
     /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
     pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
-        check_positive(time_constant_s, "time_constant_s")?;
-        Ok(Self {
-            tau: time_constant_s,
-            cached: Cached {
-                period_s: 0.0,
-                coeffs: FirstOrder { a: 0.0, b: 0.0 },
-            },
+        Ok(Self::with_core(FirstOrderCore::new(time_constant_s)?))
+    }
+
+    fn with_core(core: FirstOrderCore) -> Self {
+        Self {
+            core,
             v: 0.0,
             p_prev: None,
-        })
+        }
     }
 
     /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`.
@@ -246,13 +229,10 @@ impl LowPassDerivative {
         time_constant_s: f32,
         sample_period_s: f32,
     ) -> Result<Self, EstimatorError> {
-        let mut f = Self::new(time_constant_s)?;
-        check_positive(sample_period_s, "sample_period_s")?;
-        f.cached = Cached {
-            period_s: sample_period_s,
-            coeffs: FirstOrder::new(time_constant_s, sample_period_s),
-        };
-        Ok(f)
+        Ok(Self::with_core(FirstOrderCore::with_sample_period(
+            time_constant_s,
+            sample_period_s,
+        )?))
     }
 
     /// The thesis' tuning form (4.30): `alpha_2` in `[0, 1)` at the fixed period `T`.
@@ -260,19 +240,15 @@ impl LowPassDerivative {
     /// # Errors
     /// [`EstimatorError::InvalidParameter`] (`alpha`, `sample_period_s`).
     pub fn from_alpha(alpha: f32, sample_period_s: f32) -> Result<Self, EstimatorError> {
-        if !(alpha.is_finite() && (0.0..1.0).contains(&alpha)) {
-            return Err(EstimatorError::InvalidParameter { name: "alpha" });
-        }
-        check_positive(sample_period_s, "sample_period_s")?;
-        Self::with_sample_period(
-            sample_period_s * (1.0 + alpha) / (2.0 * (1.0 - alpha)),
+        Ok(Self::with_core(FirstOrderCore::from_alpha(
+            alpha,
             sample_period_s,
-        )
+        )?))
     }
 
     /// The time constant in seconds.
     pub fn time_constant_s(&self) -> f32 {
-        self.tau
+        self.core.tau
     }
 
     /// The current velocity estimate (units of the position per second).
@@ -298,14 +274,6 @@ impl LowPassDerivative {
         self.p_prev = None;
     }
 
-    fn coeffs(&self, dt: f32) -> FirstOrder {
-        if dt == self.cached.period_s {
-            self.cached.coeffs
-        } else {
-            FirstOrder::new(self.tau, dt)
-        }
-    }
-
     /// Filters position `p` taken `dt_s` seconds after the previous one; returns the velocity.
     ///
     /// # Errors
@@ -317,7 +285,7 @@ impl LowPassDerivative {
         let v = match self.p_prev {
             None => self.v,
             Some(pp) => {
-                let c = self.coeffs(dt_s);
+                let c = self.core.coeffs(dt_s);
                 c.a * self.v + 2.0 * c.b * ((p - pp) / dt_s)
             }
         };
@@ -332,7 +300,7 @@ impl LowPassDerivative {
     /// # Errors
     /// As `update`; [`EstimatorError::InvalidTimeStep`] if the filter has no fixed period.
     pub fn step(&mut self, p: f32) -> Result<f32, EstimatorError> {
-        self.update(p, self.cached.period_s)
+        self.update(p, self.core.cached.period_s)
     }
 
     /// No measurement this sample: the velocity is held and the stored position is advanced
@@ -455,12 +423,15 @@ impl LowPassPositionFilter {
     /// Filters camera position `position_m` taken `dt_s` after the previous one.
     ///
     /// # Errors
-    /// As [`LowPass::update`]; nothing changes on error.
+    /// [`EstimatorError::MeasurementOutOfRange`] for a fix beyond
+    /// [`MAX_POSITION_FIX_M`](crate::MAX_POSITION_FIX_M); otherwise as [`LowPass::update`];
+    /// nothing changes on error.
     pub fn update(
         &mut self,
         position_m: f32,
         dt_s: f32,
     ) -> Result<PositionVelocity, EstimatorError> {
+        check_position_fix(position_m)?;
         let mut next = *self;
         next.position.update(position_m, dt_s)?;
         next.velocity.update(position_m, dt_s)?;
@@ -473,6 +444,7 @@ impl LowPassPositionFilter {
     /// # Errors
     /// As `update`; [`EstimatorError::InvalidTimeStep`] without a fixed period.
     pub fn step(&mut self, position_m: f32) -> Result<PositionVelocity, EstimatorError> {
+        check_position_fix(position_m)?;
         let mut next = *self;
         next.position.step(position_m)?;
         next.velocity.step(position_m)?;

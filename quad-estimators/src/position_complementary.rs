@@ -3,7 +3,8 @@
 
 use crate::PositionVelocity;
 use crate::error::{
-    EstimatorError, check_dt, check_input, check_meas, check_positive, check_result,
+    EstimatorError, check_acceleration, check_dt, check_meas, check_position_fix, check_positive,
+    check_result,
 };
 
 /// Gravity used by [`horizontal_acceleration`], m/s² (the driver's 1 G).
@@ -244,6 +245,10 @@ impl PositionComplementaryFilter {
     ///
     /// # Errors
     /// [`EstimatorError::NonFiniteMeasurement`], [`EstimatorError::NonFiniteInput`],
+    /// [`EstimatorError::MeasurementOutOfRange`] for a fix beyond
+    /// [`MAX_POSITION_FIX_M`](crate::MAX_POSITION_FIX_M),
+    /// [`EstimatorError::InputOutOfRange`] for an acceleration beyond
+    /// [`MAX_ACCELERATION_M_S2`](crate::MAX_ACCELERATION_M_S2),
     /// [`EstimatorError::InvalidTimeStep`], [`EstimatorError::NonFiniteResult`]; nothing
     /// changes on error.
     pub fn update(
@@ -252,8 +257,8 @@ impl PositionComplementaryFilter {
         accel_m_s2: f32,
         dt_s: f32,
     ) -> Result<PositionVelocity, EstimatorError> {
-        check_meas(position_m)?;
-        check_input(accel_m_s2)?;
+        check_position_fix(position_m)?;
+        check_acceleration(accel_m_s2)?;
         check_dt(dt_s)?;
         let (pos, vel) = match self.prev {
             None => (position_m, self.vel),
@@ -302,7 +307,7 @@ impl PositionComplementaryFilter {
         accel_m_s2: f32,
         dt_s: f32,
     ) -> Result<PositionVelocity, EstimatorError> {
-        check_input(accel_m_s2)?;
+        check_acceleration(accel_m_s2)?;
         check_dt(dt_s)?;
         let pos = self.pos + self.vel * dt_s + 0.5 * accel_m_s2 * dt_s * dt_s;
         let vel = self.vel + accel_m_s2 * dt_s;

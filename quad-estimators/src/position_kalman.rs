@@ -2,7 +2,7 @@
 
 use crate::PositionVelocity;
 use crate::error::{
-    EstimatorError, check_dt, check_input, check_meas, check_non_negative, check_positive,
+    EstimatorError, check_acceleration, check_dt, check_meas, check_position_fix, check_non_negative, check_positive,
     check_result,
 };
 use num_traits::Float;
@@ -262,7 +262,7 @@ impl PositionKalman {
         accel_m_s2: f32,
         dt_s: f32,
     ) -> Result<PositionVelocity, EstimatorError> {
-        check_input(accel_m_s2)?;
+        check_acceleration(accel_m_s2)?;
         check_dt(dt_s)?;
         let [q0, q1, q2] = if dt_s == self.period_s {
             self.q_fixed
@@ -287,10 +287,11 @@ impl PositionKalman {
     /// value).
     ///
     /// # Errors
-    /// [`EstimatorError::NonFiniteMeasurement`], [`EstimatorError::NonFiniteResult`];
-    /// nothing changes on error.
+    /// [`EstimatorError::NonFiniteMeasurement`], [`EstimatorError::MeasurementOutOfRange`] for
+    /// a reading beyond [`MAX_POSITION_FIX_M`](crate::MAX_POSITION_FIX_M),
+    /// [`EstimatorError::NonFiniteResult`]; nothing changes on error.
     pub fn correct(&mut self, reading_m: f32) -> Result<PositionVelocity, EstimatorError> {
-        check_meas(reading_m)?;
+        check_position_fix(reading_m)?;
         let h = self.config.camera.scale;
         let y = reading_m - self.config.camera.offset_m - h * self.pos;
         let s = h * h * self.p00 + self.r;
@@ -324,7 +325,7 @@ impl PositionKalman {
         accel_m_s2: f32,
         dt_s: f32,
     ) -> Result<PositionVelocity, EstimatorError> {
-        check_meas(reading_m)?;
+        check_position_fix(reading_m)?;
         let mut next = *self;
         next.predict(accel_m_s2, dt_s)?;
         let e = next.correct(reading_m)?;

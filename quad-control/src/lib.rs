@@ -30,7 +30,7 @@ pub use allocation::PhysicalAllocator;
 pub use design::{LocalDesign, LoopDesign};
 pub use flight::{
     AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightError, FlightLoops,
-    FlightMode, FlightOutput, ImuSample, LoopOutput, MAX_ACCEL_G, MAX_FIX_M, MAX_GYRO_RAD_S,
+    FlightMode, FlightOutput, ImuSample, LoopOutput, MAX_ACCEL_G, MAX_GYRO_RAD_S,
     MAX_HEIGHT_M, PWM_FULL_SCALE, PositionFilterKind, PositionFix, Rejected, SetPoints,
 };
 pub use global::{GlobalConfig, GlobalController, GlobalError, PositionEstimate, TiltReference};
@@ -41,7 +41,8 @@ pub use local::{
 /// can build every [`AttitudeEstimator`] and [`PositionFilterKind`] without naming
 /// quad-estimators.
 pub use quad_estimators::{
-    AngleBiasKalmanConfig, ArDroneKalmanConfig, PositionComplementaryConfig, PositionKalmanConfig,
+    AngleBiasKalmanConfig, ArDroneKalmanConfig, MAX_POSITION_FIX_M, PositionComplementaryConfig,
+    PositionKalmanConfig,
 };
 pub use throttle::{tilt_compensation_speed, tilt_compensation_thrust};
 

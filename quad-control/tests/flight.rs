@@ -675,7 +675,7 @@ fn an_absurd_fix_is_refused_alone_and_the_sample_still_updates_attitude_and_heig
         good.gyro_rad_s = [0.3, -0.2, 0.1];
         good.height_m = Some(sim.state.position_m.z as f32 + 0.05);
         let before = fc;
-        for far in [3.4e38, -3.4e38, quad_control::MAX_FIX_M * 1.001] {
+        for far in [3.4e38, -3.4e38, quad_control::MAX_POSITION_FIX_M * 1.001] {
             for fix in [
                 PositionFix { x_m: far, y_m: 0.0 },
                 PositionFix { x_m: 0.0, y_m: far },
@@ -710,8 +710,8 @@ fn an_absurd_fix_is_refused_alone_and_the_sample_still_updates_attitude_and_heig
         assert!((o.estimate.position.x_m - truth[0]).abs() < 0.05, "{:?}", o.estimate);
         assert!((o.estimate.position.y_m - truth[1]).abs() < 0.05, "{:?}", o.estimate);
         let edge = PositionFix {
-            x_m: quad_control::MAX_FIX_M,
-            y_m: -quad_control::MAX_FIX_M,
+            x_m: quad_control::MAX_POSITION_FIX_M,
+            y_m: -quad_control::MAX_POSITION_FIX_M,
         };
         let o = fc.step(&sim.sense(), &sp, Some(&edge)).unwrap();
         assert!(!o.fix_rejected, "the edge of the range is plausible");

@@ -8,10 +8,10 @@ use num_traits::Float;
 
 use quad_dynamics::MotorMap;
 use quad_estimators::{
-    AngleBiasKalman, AngleBiasKalmanConfig, ArDroneKalman, ArDroneKalmanConfig,
+    AngleBiasKalman, AngleBiasKalmanConfig, ArDroneKalman, ArDroneKalmanConfig, AttitudePair,
     ComplementaryFilter, HighPassGyroIntegrator, LowPassPositionFilter,
     PositionComplementaryConfig, PositionComplementaryFilter, PositionKalman,
-    PositionKalmanConfig,
+    PositionKalmanConfig, PositionPair,
 };
 
 use super::io::{FlightError, MAX_HEIGHT_M, PWM_FULL_SCALE};
@@ -283,59 +283,41 @@ impl Default for FlightConfig {
     }
 }
 
-/// The roll and pitch filters of a configuration, one variant per [`AttitudeEstimator`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum AttitudeFilters {
-    HighPass([HighPassGyroIntegrator; 2]),
-    Complementary([ComplementaryFilter; 2]),
-    Kalman([AngleBiasKalman; 2]),
-    DriverKalman([ArDroneKalman; 2]),
-}
-
-/// The x and y position filters of a configuration, one variant per [`PositionFilterKind`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum PositionFilters {
-    LowPass([LowPassPositionFilter; 2]),
-    Complementary([PositionComplementaryFilter; 2]),
-    Kalman([PositionKalman; 2]),
-}
-
-pub(super) fn build_attitude(
-    kind: &AttitudeEstimator,
-    dt: f32,
-) -> Result<AttitudeFilters, FlightError> {
+/// The roll and pitch filters of a configuration, for samples of period `dt` (s).
+pub(super) fn build_attitude(kind: &AttitudeEstimator, dt: f32) -> Result<AttitudePair, FlightError> {
     let est = FlightError::Estimator;
     Ok(match *kind {
-        AttitudeEstimator::HighPass { time_constant_s } => AttitudeFilters::HighPass(
+        AttitudeEstimator::HighPass { time_constant_s } => AttitudePair::HighPass(
             [HighPassGyroIntegrator::with_sample_period(time_constant_s, dt).map_err(est)?; 2],
         ),
-        AttitudeEstimator::Complementary { time_constant_s } => AttitudeFilters::Complementary(
+        AttitudeEstimator::Complementary { time_constant_s } => AttitudePair::Complementary(
             [ComplementaryFilter::with_sample_period(time_constant_s, dt).map_err(est)?; 2],
         ),
         AttitudeEstimator::Kalman(c) => {
-            AttitudeFilters::Kalman([AngleBiasKalman::with_sample_period(c, dt).map_err(est)?; 2])
+            AttitudePair::Kalman([AngleBiasKalman::with_sample_period(c, dt).map_err(est)?; 2])
         }
-        AttitudeEstimator::DriverKalman(c) => AttitudeFilters::DriverKalman(
+        AttitudeEstimator::DriverKalman(c) => AttitudePair::ArDrone(
             [ArDroneKalman::with_sample_period(c, dt).map_err(est)?; 2],
         ),
     })
 }
 
-pub(super) fn build_position(kind: &PositionFilterKind) -> Result<PositionFilters, FlightError> {
+/// The x and y position filters of a configuration.
+pub(super) fn build_position(kind: &PositionFilterKind) -> Result<PositionPair, FlightError> {
     let est = FlightError::Estimator;
     Ok(match *kind {
         PositionFilterKind::LowPass {
             position_time_constant_s,
             velocity_time_constant_s,
-        } => PositionFilters::LowPass(
+        } => PositionPair::LowPass(
             [LowPassPositionFilter::new(position_time_constant_s, velocity_time_constant_s)
                 .map_err(est)?; 2],
         ),
-        PositionFilterKind::Complementary(c) => PositionFilters::Complementary(
+        PositionFilterKind::Complementary(c) => PositionPair::Complementary(
             [PositionComplementaryFilter::new(c).map_err(est)?; 2],
         ),
         PositionFilterKind::Kalman(c) => {
-            PositionFilters::Kalman([PositionKalman::new(c).map_err(est)?; 2])
+            PositionPair::Kalman([PositionKalman::new(c).map_err(est)?; 2])
         }
     })
 }

@@ -10,7 +10,7 @@ use core::fmt;
 )]
 use num_traits::Float;
 
-use quad_estimators::EstimatorError;
+use quad_estimators::{EstimatorError, MAX_POSITION_FIX_M};
 
 use crate::global::{GlobalError, PositionEstimate};
 use crate::local::{LocalError, LocalSetpoint};
@@ -28,11 +28,6 @@ pub const MAX_ACCEL_G: f32 = 100.0;
 /// ground need it): heights from 0 to about 0.26 m are the ground band, not a measurement of
 /// the height there.
 pub const MAX_HEIGHT_M: f32 = 10.0;
-/// Largest plausible position fix magnitude per earth axis, m: a fix with `|x|` or `|y|`
-/// beyond it (or not finite) is refused (`FlightOutput::fix_rejected`) and touches no filter.
-/// The thesis' Kinect sees a few metres; 100 m leaves room for any indoor or outdoor camera
-/// setup while keeping every position filter far from overflow.
-pub const MAX_FIX_M: f32 = 100.0;
 
 /// Full scale of the motor board's 9-bit PWM command.
 pub const PWM_FULL_SCALE: u16 = 511;
@@ -56,7 +51,8 @@ pub struct ImuSample {
 }
 
 /// A horizontal position fix (camera, Kinect) in the earth frame, m, plausible within
-/// `+-MAX_FIX_M` per axis.
+/// `+-MAX_POSITION_FIX_M` per axis (quad-estimators' range of its position filters: a fix
+/// beyond it, or not finite, is refused before any filter sees it).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PositionFix {
     /// Earth x, m.
@@ -66,11 +62,11 @@ pub struct PositionFix {
 }
 
 impl PositionFix {
-    /// `true` if both coordinates are finite and within `+-MAX_FIX_M`.
+    /// `true` if both coordinates are finite and within `+-MAX_POSITION_FIX_M`.
     #[must_use]
     pub fn is_plausible(&self) -> bool {
         // False for NaN and infinities too.
-        self.x_m.abs() <= MAX_FIX_M && self.y_m.abs() <= MAX_FIX_M
+        self.x_m.abs() <= MAX_POSITION_FIX_M && self.y_m.abs() <= MAX_POSITION_FIX_M
     }
 }
 
@@ -162,7 +158,7 @@ pub struct FlightOutput {
     /// Which mixer channels were limited in the last closed-loop step.
     pub limits: ChannelLimits,
     /// `true` if a position fix came with this sample but was refused (not finite, or beyond
-    /// `MAX_FIX_M`): no filter saw it, and the rest of the sample was used.
+    /// `MAX_POSITION_FIX_M`): no filter saw it, and the rest of the sample was used.
     pub fix_rejected: bool,
     /// `true` if the user's height set point (positive, outside `[height_min_m, height_max_m]`)
     /// or roll or pitch set point (beyond `max_tilt_setpoint_rad`, without a position set point)
@@ -258,14 +254,15 @@ impl core::error::Error for Rejected {
 }
 
 /// Checks every input of a step against its documented range: dt, gyro, accelerometer, a new
-/// height, the set points. The fix is not checked here: an implausible fix is refused alone
-/// ([`PositionFix::is_plausible`]), not the sample.
-pub(super) fn check_sample(
+/// height, the set points; returns the fix if it is plausible ([`PositionFix::is_plausible`]).
+/// An implausible fix is refused alone, not the sample.
+pub(super) fn check_sample<'a>(
     s: &ImuSample,
     sp: &SetPoints,
+    fix: Option<&'a PositionFix>,
     dt_min_s: f32,
     dt_max_s: f32,
-) -> Result<(), FlightError> {
+) -> Result<Option<&'a PositionFix>, FlightError> {
     if !(s.dt_s >= dt_min_s && s.dt_s <= dt_max_s) {
         return Err(FlightError::DtOutOfRange);
     }
@@ -300,5 +297,5 @@ pub(super) fn check_sample(
     {
         return Err(FlightError::NonFiniteSetPoint);
     }
-    Ok(())
+    Ok(fix.filter(|f| f.is_plausible()))
 }

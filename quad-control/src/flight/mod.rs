@@ -15,7 +15,7 @@ mod supervisor;
 pub use config::{AttitudeEstimator, FlightConfig, PositionFilterKind};
 pub use control::{FlightLoops, LoopOutput};
 pub use io::{
-    Estimate, FlightError, FlightMode, FlightOutput, ImuSample, MAX_ACCEL_G, MAX_FIX_M,
+    Estimate, FlightError, FlightMode, FlightOutput, ImuSample, MAX_ACCEL_G,
     MAX_GYRO_RAD_S, MAX_HEIGHT_M, PWM_FULL_SCALE, PositionFix, Rejected, SetPoints,
 };
 
@@ -248,8 +248,8 @@ impl FlightController {
         sp: &SetPoints,
         fix: Option<&PositionFix>,
     ) -> Result<bool, FlightError> {
-        io::check_sample(s, sp, self.dt_min_s, self.dt_max_s)?;
-        let fix_use = self.estimation.update(s, fix)?;
+        let plausible = io::check_sample(s, sp, fix, self.dt_min_s, self.dt_max_s)?;
+        let fix_use = self.estimation.update(s, plausible)?;
         let est = *self.estimation.estimate();
         let k = self.loops.tilt_for_share(self.estimation.vertical_share());
         match self
@@ -262,7 +262,7 @@ impl FlightController {
                 self.enter_motors_off(latched);
             }
         }
-        Ok(fix_use.rejected)
+        Ok(fix_use.rejected || (fix.is_some() && plausible.is_none()))
     }
 
     /// The limits of the last closed-loop step.

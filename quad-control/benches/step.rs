@@ -1,7 +1,8 @@
 //! Criterion benchmark of one `FlightController::step` in flight, for each attitude estimator
 //! (the low-pass position filter, a fix every 8th sample as at 25 Hz, as in the thesis).
 //!
-//! Run: `cargo bench -p quad-control --bench step`.
+//! Run: `bash quad-control/benches/step.sh` (writes the figures to docs/results.md), or
+//! `cargo bench -p quad-control --bench step`.
 use core::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -30,8 +30,8 @@ pub use allocation::PhysicalAllocator;
 pub use design::{LocalDesign, LoopDesign};
 pub use flight::{
     AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightError, FlightLoops,
-    FlightMode, FlightOutput, ImuSample, LoopOutput, MAX_ACCEL_G, MAX_GYRO_RAD_S,
-    MAX_HEIGHT_M, PWM_FULL_SCALE, PositionFilterKind, PositionFix, Rejected, SetPoints,
+    FlightMode, FlightOutput, ImuSample, LoopOutput, MAX_ACCEL_G, MAX_GYRO_RAD_S, MAX_HEIGHT_M,
+    PWM_FULL_SCALE, PositionFilterKind, PositionFix, Rejected, SetPoints,
 };
 pub use global::{GlobalConfig, GlobalController, GlobalError, PositionEstimate, TiltReference};
 pub use local::{

@@ -12,8 +12,8 @@ use num_traits::Float;
 use quad_dynamics::Allocation;
 
 use crate::allocation::PhysicalAllocator;
-use crate::mixer::{ChannelCommand, DEMAND_BOUND, MixError, MixOutput, MotorLimits, RpmMixer};
 use crate::flight::Estimate;
+use crate::mixer::{ChannelCommand, DEMAND_BOUND, MixError, MixOutput, MotorLimits, RpmMixer};
 use crate::pid::{Pid, PidConfig, PidError, PidInput};
 use crate::throttle::{floor_share, tilt_floor};
 use crate::util::all_finite;

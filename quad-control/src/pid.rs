@@ -10,7 +10,9 @@ use core::fmt;
 )]
 use num_traits::Float;
 
-use crate::util::{BIG, all_finite, bounded, clamp_f, clamp_ordered, max_f, min_f, wrap_pi};
+use quad_dynamics::wrap_angle;
+
+use crate::util::{all_finite, bounded, clamp_f, clamp_ordered, max_f, min_f};
 
 /// Where the derivative term comes from.
 ///
@@ -285,17 +287,6 @@ pub struct Pid {
     /// Output actually achieved (after own limits and the mixer's report), of the last update.
     achieved: f32,
     initialized: bool,
-    /// The configuration is the thesis' channel (derivative from the measured rate, no
-    /// derivative low-pass, clamping anti-windup): decided once per configuration, so that the
-    /// update runs a copy of the law with those branches resolved.
-    simple: bool,
-}
-
-/// Whether `config` is the thesis' channel (see `Pid::simple`).
-fn is_simple(config: &PidConfig) -> bool {
-    config.derivative == DerivativeMode::MeasuredRate
-        && config.derivative_lowpass_s == 0.0
-        && config.anti_windup == AntiWindup::Clamp
 }
 
 impl Pid {
@@ -313,7 +304,6 @@ impl Pid {
             unlimited: 0.0,
             achieved: 0.0,
             initialized: false,
-            simple: is_simple(&config),
         })
     }
 
@@ -335,7 +325,6 @@ impl Pid {
             self.initialized = false;
         }
         self.config = config;
-        self.simple = is_simple(&config);
         self.integral = clamp_sym(self.integral, config.integral_limit);
         Ok(())
     }
@@ -373,22 +362,18 @@ impl Pid {
         Limit::of(self.unlimited, self.achieved)
     }
 
-    /// The error term as the update computes it: wrapped (if configured) and saturated.
-    #[inline(always)]
-    fn error(&self, input: &PidInput, b: impl Fn(f32) -> f32) -> f32 {
-        // The difference of two finite values is finite or +-inf; `b` bounds it to BIG before
-        // the wrapping (whose remainder would make inf a NaN). The fast path passes the
-        // identity and checks instead that the difference is within BIG, where `bounded` is
-        // the identity (`Pid::update_checked`).
-        let mut e = b(input.setpoint - input.measurement);
+    /// The error term as the update computes it: bounded (the difference of two finite values
+    /// may be infinite, which the wrap would make NaN), wrapped (if configured) and saturated.
+    fn error(&self, input: &PidInput) -> f32 {
+        let mut e = bounded(input.setpoint - input.measurement);
         if self.config.wrap_error {
-            e = wrap_pi(e);
+            e = wrap_angle(e);
         }
         clamp_sym(e, self.config.error_limit)
     }
 
-    /// The raw (unfiltered) derivative term for this input, 0 where history is missing.
-    #[inline(always)]
+    /// The raw (unfiltered) derivative term for this input, 0 where history is missing; `b`
+    /// bounds a term (see [`Pid::law`]).
     fn raw_derivative(&self, input: &PidInput, e: f32, b: impl Fn(f32) -> f32) -> f32 {
         let c = &self.config;
         match c.derivative {
@@ -397,7 +382,7 @@ impl Pid {
                 // Differences of finite values are finite or +-inf: bound before wrapping.
                 let mut dm = bounded(input.measurement - self.previous);
                 if c.wrap_error {
-                    dm = wrap_pi(dm);
+                    dm = wrap_angle(dm);
                 }
                 b(-c.kd * dm / input.dt_s)
             }
@@ -445,29 +430,16 @@ impl Pid {
 
     /// [`Pid::update`] for an input the caller has already checked (finite values, finite
     /// positive dt): the controllers check all their PIDs' inputs at once.
-    #[inline(always)]
+    #[inline]
     pub(crate) fn update_checked(&mut self, input: &PidInput) -> f32 {
-        // Fast path in plain f32; only if something overflowed (kp * 1e38, a tiny dt, ...) is
-        // the step recomputed with every term bounded to f32::MAX / 8, so that no finite input
-        // can make the state non-finite. `unlimited` is the sum of the integral, the derivative
-        // and two more terms: it is finite only if every one of them is (a non-finite summand
-        // makes the sum infinite or NaN), so one check covers all three stored values.
-        // Only the simple channel's path is inlined, and it commits from registers: the general
-        // law and the fallback are one out-of-line call that commits itself.
-        // The fast path skips bounding the error: within BIG (the common case by far) that is
-        // the identity, and outside it the general path below bounds it.
-        if self.simple {
-            let next = self.compute(input, |x| x, true);
-            if next.unlimited.is_finite() && (input.setpoint - input.measurement).abs() <= BIG {
-                return self.commit(&next);
-            }
+        // The law in plain f32; only if a term overflowed (kp * 1e38, a tiny dt, ...) is it
+        // computed again with every term bounded to f32::MAX / 8, so that no finite input can
+        // make the state non-finite. `unlimited` sums the integral, the derivative and the
+        // other terms: it is finite only if every one of them is.
+        let mut next = self.law::<false>(input);
+        if !next.unlimited.is_finite() {
+            next = self.law::<true>(input);
         }
-        self.update_general(*input)
-    }
-
-    /// Stores a step's state; returns its output.
-    #[inline(always)]
-    fn commit(&mut self, next: &Step) -> f32 {
         self.integral = next.integral;
         self.derivative = next.derivative;
         self.previous = next.previous;
@@ -477,51 +449,17 @@ impl Pid {
         next.output
     }
 
-    /// The update for a configuration that is not [`is_simple`], and the overflow fallback of
-    /// every configuration, out of line: the thesis' channels are all simple, so only their
-    /// path is inlined into every caller (the general one would double each PID's inlined
-    /// code). For a simple configuration the general law gives the simple path's result (here:
-    /// one that overflowed), so the fallback then follows as for any other.
-    #[inline(never)]
-    fn update_general(&mut self, input: PidInput) -> f32 {
-        // By value, as in `compute_general`: the simple path keeps its input in registers.
-        let mut next = self.compute_general(input, false);
-        if !next.unlimited.is_finite() {
-            next = self.compute_general(input, true);
-        }
-        self.commit(&next)
-    }
-
-    /// The general law, plain (`bound = false`) or with every term bounded to `f32::MAX / 8`
-    /// (`bound = true`, the overflow fallback of [`Pid::update_checked`]): one out-of-line copy
-    /// for both, so the fallback adds no code of its own.
-    #[inline(never)]
-    fn compute_general(&self, input: PidInput, bound: bool) -> Step {
-        // By value: the input is only written to memory on this path.
-        self.compute(&input, |x| if bound { bounded(x) } else { x }, false)
-    }
-
-    /// The control law. `simple` is `true` only for a configuration with [`is_simple`]; the
-    /// branches it skips are then the ones that configuration never takes, so both values give
-    /// the same result (`simple = false` is always correct).
-    #[inline(always)]
-    fn compute(&self, input: &PidInput, b: impl Fn(f32) -> f32, simple: bool) -> Step {
+    /// The control law (see [`PidConfig`]); with `BOUND`, every term bounded to
+    /// `f32::MAX / 8` so that sums of them stay finite.
+    fn law<const BOUND: bool>(&self, input: &PidInput) -> Step {
+        let b = |x: f32| if BOUND { bounded(x) } else { x };
         let c = &self.config;
         let dt = input.dt_s;
-        let e = if simple {
-            self.error(input, |x| x)
-        } else {
-            self.error(input, bounded)
-        };
+        let e = self.error(input);
         let p = b(c.kp * e);
         let ff = b(input.feed_forward);
-
-        let raw_d = if simple {
-            b(-c.kd * input.rate)
-        } else {
-            b(self.raw_derivative(input, e, &b))
-        };
-        let d = if !simple && c.derivative_lowpass_s > 0.0 && self.initialized {
+        let raw_d = self.raw_derivative(input, e, b);
+        let d = if c.derivative_lowpass_s > 0.0 && self.initialized {
             self.derivative + dt / (c.derivative_lowpass_s + dt) * (raw_d - self.derivative)
         } else {
             raw_d
@@ -530,8 +468,7 @@ impl Pid {
         // Integrator: candidate step, then anti-windup.
         let e_int = if e.abs() <= c.integral_band { e } else { 0.0 };
         let mut integral = b(self.integral + b(c.ki * e_int * dt));
-        if !simple
-            && let AntiWindup::BackCalculation { tracking_time_s } = c.anti_windup
+        if let AntiWindup::BackCalculation { tracking_time_s } = c.anti_windup
             && self.initialized
         {
             let excess = b(self.achieved - self.unlimited);
@@ -539,7 +476,7 @@ impl Pid {
             let k = min_f(dt / tracking_time_s, 1.0);
             integral = b(integral + k * excess);
         }
-        if (simple || c.anti_windup != AntiWindup::None) && integral != self.integral {
+        if c.anti_windup != AntiWindup::None && integral != self.integral {
             let previous_limit = if self.initialized {
                 self.limit()
             } else {
@@ -559,11 +496,7 @@ impl Pid {
         Step {
             integral,
             derivative: d,
-            previous: if simple {
-                input.measurement
-            } else {
-                self.history(input, e)
-            },
+            previous: self.history(input, e),
             unlimited,
             output: clamp_f(unlimited, c.output_min, c.output_max),
         }
@@ -580,7 +513,6 @@ impl Pid {
 
     /// [`Pid::report_achieved`] for a value the caller knows to be finite (the local
     /// controller's mixer outputs).
-    #[inline]
     pub(crate) fn report_achieved_finite(&mut self, achieved: f32) {
         // Replaces the PID's own (output-limited) value: the mixer's achieved value is what the
         // plant got, so the next update's anti-windup compares the demand with it.
@@ -615,7 +547,7 @@ impl Pid {
         }
         let c = self.config;
         let output = clamp_ordered(output, c.output_min, c.output_max);
-        let e = self.error(input, bounded);
+        let e = self.error(input);
         let mut fresh = *self;
         fresh.initialized = false;
         let d = fresh.raw_derivative(input, e, bounded);
@@ -643,10 +575,9 @@ struct Step {
 
 /// `x` clamped to `[-limit, limit]` (`limit >= 0`, may be infinite).
 /// NaN stays NaN (so the fast path of `update` notices it).
-#[inline(always)]
 fn clamp_sym(x: f32, limit: f32) -> f32 {
-    // Plain compares (no assertion on the limits, which are validated), in the order of the
-    // SSE max/min instructions: NaN fails both compares and stays.
+    // Plain compares (no assertion on the limits, which are validated); NaN fails both
+    // compares and stays.
     let lo = -limit;
     let x = if lo > x { lo } else { x };
     if limit < x { limit } else { x }

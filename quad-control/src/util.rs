@@ -28,23 +28,6 @@ pub(crate) fn all_finite(values: &[f32]) -> bool {
     acc == 0.0
 }
 
-/// `x` wrapped to (-pi, pi] (finite `x`; exact for |x| < 2 pi up to one rounding). Inlined:
-/// the common case is two compares; the remainder is a cold call.
-#[inline]
-pub(crate) fn wrap_pi(x: f32) -> f32 {
-    use core::f32::consts::{PI, TAU};
-    if x > -PI && x <= PI {
-        return x;
-    }
-    let mut r = fmod(x, TAU);
-    if r > PI {
-        r -= TAU;
-    } else if r <= -PI {
-        r += TAU;
-    }
-    r
-}
-
 /// Larger of two values, for values known not to be NaN (plain compare; `f32::max` also handles
 /// NaN, which costs a few instructions per call on the hot path).
 #[inline(always)]
@@ -69,8 +52,7 @@ pub(crate) fn clamp_f(x: f32, lo: f32, hi: f32) -> f32 {
 /// (`lo <= hi`, neither NaN), the same result.
 #[inline(always)]
 pub(crate) fn clamp_ordered(x: f32, lo: f32, hi: f32) -> f32 {
-    // `f32::clamp`'s two compares, written in the operand order of the SSE max/min
-    // instructions (NaN fails both compares and stays).
+    // `f32::clamp`'s two compares (NaN fails both and stays).
     let x = if lo > x { lo } else { x };
     if hi < x { hi } else { x }
 }
@@ -99,130 +81,12 @@ pub(crate) fn zip4<A: Copy, B: Copy>(a: [A; 4], b: [B; 4]) -> [(A, B); 4] {
     [(a0, b0), (a1, b1), (a2, b2), (a3, b3)]
 }
 
-/// `x % y` (C `fmodf`: the exact remainder with the sign of `x`), in integer arithmetic.
-///
-/// The `%` operator on floats calls the platform's `fmodf`; on the ARM firmware build that is
-/// compiler-builtins' copy, whose unwind table references Rust's personality routine and with it
-/// std's whole panic and backtrace machinery (about 290 KB of text). This is musl's `fmodf`
-/// (the remainder is exact, so every correct implementation returns the same bits; a test
-/// compares it with `%` bit for bit). Cold and out of line: [`wrap_pi`] needs it only outside
-/// (-pi, pi], and inlined it would cost the hot path registers.
-#[cold]
-#[inline(never)]
-pub(crate) fn fmod(x: f32, y: f32) -> f32 {
-    let (ux, uy) = (x.to_bits(), y.to_bits());
-    let mut ex = ((ux >> 23) & 0xff) as i32;
-    let mut ey = ((uy >> 23) & 0xff) as i32;
-    let sx = ux & 0x8000_0000;
-    if uy << 1 == 0 || y.is_nan() || ex == 0xff {
-        return f32::NAN;
-    }
-    if ux << 1 <= uy << 1 {
-        return if ux << 1 == uy << 1 { 0.0 * x } else { x };
-    }
-    // Normalise the significands (subnormals shifted up, with their exponent below 1).
-    let mut mx = if ex == 0 {
-        let lz = (ux << 9).leading_zeros() as i32;
-        ex = -lz;
-        ux << (lz + 1) as u32
-    } else {
-        (ux & 0x007f_ffff) | 0x0080_0000
-    };
-    let my = if ey == 0 {
-        let lz = (uy << 9).leading_zeros() as i32;
-        ey = -lz;
-        uy << (lz + 1) as u32
-    } else {
-        (uy & 0x007f_ffff) | 0x0080_0000
-    };
-    // Long division, one bit per exponent step.
-    while ex > ey {
-        let (d, borrow) = mx.overflowing_sub(my);
-        if !borrow {
-            if d == 0 {
-                return 0.0 * x;
-            }
-            mx = d;
-        }
-        mx <<= 1;
-        ex -= 1;
-    }
-    let (d, borrow) = mx.overflowing_sub(my);
-    if !borrow {
-        if d == 0 {
-            return 0.0 * x;
-        }
-        mx = d;
-    }
-    while mx >> 23 == 0 {
-        mx <<= 1;
-        ex -= 1;
-    }
-    let bits = if ex > 0 {
-        (mx - 0x0080_0000) | ((ex as u32) << 23)
-    } else {
-        mx >> (1 - ex) as u32
-    };
-    f32::from_bits(bits | sx)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// `fmod` against the platform's `%` (std's `fmodf` in the test build): the same bits, or
-    /// both NaN. The remainder is exact, so there is no tolerance to justify.
-    fn same_as_rem(x: f32, y: f32) {
-        let (ours, platform) = (fmod(x, y), x % y);
-        assert!(
-            ours.to_bits() == platform.to_bits() || (ours.is_nan() && platform.is_nan()),
-            "fmod({x:e}, {y:e}) = {ours:e}, % gives {platform:e}"
-        );
-    }
-
-    #[test]
-    fn fmod_edge_cases_match_rem() {
-        use core::f32::consts::TAU;
-        let specials = [
-            0.0,
-            -0.0,
-            1.0e-45,
-            -1.0e-45,
-            1.1754942e-38,
-            1.1754944e-38,
-            core::f32::consts::PI,
-            TAU,
-            -TAU,
-            2.0 * TAU,
-            3.5 * TAU,
-            1.0e7,
-            -1.0e7,
-            f32::MAX,
-            f32::MIN,
-            f32::MAX / 8.0,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NAN,
-        ];
-        for &x in &specials {
-            for &y in &specials {
-                same_as_rem(x, y);
-            }
-        }
-    }
-
     proptest! {
-        #[test]
-        fn fmod_matches_rem_on_any_bits(xb in any::<u32>(), yb in any::<u32>()) {
-            same_as_rem(f32::from_bits(xb), f32::from_bits(yb));
-        }
-
-        #[test]
-        fn fmod_by_tau_matches_rem(xb in any::<u32>()) {
-            same_as_rem(f32::from_bits(xb), core::f32::consts::TAU);
-        }
-
         #[test]
         fn clamp_ordered_is_f32_clamp(
             xb in any::<u32>(),

@@ -2,7 +2,7 @@
 //! feedback: the local controller alone, at 200 Hz.
 
 use approx::assert_relative_eq;
-use quad_control::{LocalConfig, LocalController, LocalDesign, Estimate, LocalSetpoint};
+use quad_control::{Estimate, LocalConfig, LocalController, LocalDesign, LocalSetpoint};
 use quad_dynamics::{ArDrone, Input, Model, State};
 
 const DT: f64 = 0.005;

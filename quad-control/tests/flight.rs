@@ -701,14 +701,29 @@ fn an_absurd_fix_is_refused_alone_and_the_sample_still_updates_attitude_and_heig
         // Afterwards plausible fixes are used (the position estimate follows them), up to the
         // edge of the range.
         let mut fc = before;
-        let _ = fc.step(&good, &sp, Some(&PositionFix { x_m: 3.4e38, y_m: 0.0 }));
+        let _ = fc.step(
+            &good,
+            &sp,
+            Some(&PositionFix {
+                x_m: 3.4e38,
+                y_m: 0.0,
+            }),
+        );
         sim.advance(&fc.output());
         let o = run(&mut fc, &mut sim, &sp, 1.0);
         assert!(!o.fix_rejected);
         assert!(o.estimate.fix_age_s < 0.05);
         let truth = [sim.state.position_m.x as f32, sim.state.position_m.y as f32];
-        assert!((o.estimate.position.x_m - truth[0]).abs() < 0.05, "{:?}", o.estimate);
-        assert!((o.estimate.position.y_m - truth[1]).abs() < 0.05, "{:?}", o.estimate);
+        assert!(
+            (o.estimate.position.x_m - truth[0]).abs() < 0.05,
+            "{:?}",
+            o.estimate
+        );
+        assert!(
+            (o.estimate.position.y_m - truth[1]).abs() < 0.05,
+            "{:?}",
+            o.estimate
+        );
         let edge = PositionFix {
             x_m: quad_control::MAX_POSITION_FIX_M,
             y_m: -quad_control::MAX_POSITION_FIX_M,
@@ -917,7 +932,10 @@ fn configurations_that_cannot_fly_are_refused_by_name() {
         (|c| c.height_max_m = 100.0, "height_max_m"),
         (|c| c.landing_cutoff_m = 50.0, "landing_cutoff_m"),
         (|c| c.failsafe_descent_s = 3.4e38, "failsafe_descent_s"),
-        (|c| c.failsafe_after_rejected = u32::MAX, "failsafe_after_rejected"),
+        (
+            |c| c.failsafe_after_rejected = u32::MAX,
+            "failsafe_after_rejected",
+        ),
         (|c| c.fix_timeout_s = 3.4e38, "fix_timeout_s"),
         (
             |c| {
@@ -952,8 +970,10 @@ fn configurations_that_cannot_fly_are_refused_by_name() {
     }
     // A Kalman filter's own parameters are checked by `validate` too, not only by `new`.
     let mut c = FlightConfig::ardrone();
-    let mut k = quad_control::AngleBiasKalmanConfig::default();
-    k.measurement_std_rad = f32::NAN;
+    let k = quad_control::AngleBiasKalmanConfig {
+        measurement_std_rad: f32::NAN,
+        ..Default::default()
+    };
     c.attitude_estimator = AttitudeEstimator::Kalman(k);
     assert!(matches!(c.validate(), Err(FlightError::Estimator(_))));
     // The ranges' ends are valid.

@@ -10,8 +10,8 @@ use quad_dynamics::MotorMap;
 use quad_estimators::{
     AngleBiasKalman, AngleBiasKalmanConfig, ArDroneKalman, ArDroneKalmanConfig, AttitudePair,
     ComplementaryFilter, HighPassGyroIntegrator, LowPassPositionFilter,
-    PositionComplementaryConfig, PositionComplementaryFilter, PositionKalman,
-    PositionKalmanConfig, PositionPair,
+    PositionComplementaryConfig, PositionComplementaryFilter, PositionKalman, PositionKalmanConfig,
+    PositionPair,
 };
 
 use super::io::{FlightError, MAX_HEIGHT_M, PWM_FULL_SCALE};
@@ -210,7 +210,10 @@ impl FlightConfig {
                 "max_tilt_setpoint_rad",
             ),
             (within(self.height_max_m, 0.0, MAX_HEIGHT_M), "height_max_m"),
-            (above(self.height_min_m, 0.0, self.height_max_m), "height_min_m"),
+            (
+                above(self.height_min_m, 0.0, self.height_max_m),
+                "height_min_m",
+            ),
             (
                 within(self.spin_up_command, MIN_FLYING_COMMAND, pwm),
                 "spin_up_command",
@@ -284,7 +287,10 @@ impl Default for FlightConfig {
 }
 
 /// The roll and pitch filters of a configuration, for samples of period `dt` (s).
-pub(super) fn build_attitude(kind: &AttitudeEstimator, dt: f32) -> Result<AttitudePair, FlightError> {
+pub(super) fn build_attitude(
+    kind: &AttitudeEstimator,
+    dt: f32,
+) -> Result<AttitudePair, FlightError> {
     let est = FlightError::Estimator;
     Ok(match *kind {
         AttitudeEstimator::HighPass { time_constant_s } => AttitudePair::HighPass(
@@ -296,9 +302,9 @@ pub(super) fn build_attitude(kind: &AttitudeEstimator, dt: f32) -> Result<Attitu
         AttitudeEstimator::Kalman(c) => {
             AttitudePair::Kalman([AngleBiasKalman::with_sample_period(c, dt).map_err(est)?; 2])
         }
-        AttitudeEstimator::DriverKalman(c) => AttitudePair::ArDrone(
-            [ArDroneKalman::with_sample_period(c, dt).map_err(est)?; 2],
-        ),
+        AttitudeEstimator::DriverKalman(c) => {
+            AttitudePair::ArDrone([ArDroneKalman::with_sample_period(c, dt).map_err(est)?; 2])
+        }
     })
 }
 
@@ -313,9 +319,9 @@ pub(super) fn build_position(kind: &PositionFilterKind) -> Result<PositionPair, 
             [LowPassPositionFilter::new(position_time_constant_s, velocity_time_constant_s)
                 .map_err(est)?; 2],
         ),
-        PositionFilterKind::Complementary(c) => PositionPair::Complementary(
-            [PositionComplementaryFilter::new(c).map_err(est)?; 2],
-        ),
+        PositionFilterKind::Complementary(c) => {
+            PositionPair::Complementary([PositionComplementaryFilter::new(c).map_err(est)?; 2])
+        }
         PositionFilterKind::Kalman(c) => {
             PositionPair::Kalman([PositionKalman::new(c).map_err(est)?; 2])
         }

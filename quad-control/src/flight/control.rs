@@ -65,7 +65,7 @@ impl FlightLoops {
         global: GlobalConfig,
         fix_timeout_s: f32,
     ) -> Result<Self, FlightError> {
-        if !(fix_timeout_s > 0.0) {
+        if fix_timeout_s.is_nan() || fix_timeout_s <= 0.0 {
             return Err(FlightError::InvalidConfig {
                 field: "fix_timeout_s",
             });

@@ -8,9 +8,7 @@
 use num_traits::Float;
 
 use quad_dynamics::{RollPitchTrig, wrap_angle};
-use quad_estimators::{
-    AttitudePair, PositionPair, RegressionDerivative, horizontal_acceleration,
-};
+use quad_estimators::{AttitudePair, PositionPair, RegressionDerivative, horizontal_acceleration};
 
 use super::config::{FlightConfig, build_attitude, build_position};
 use super::io::{Estimate, FlightError, ImuSample, PositionFix};

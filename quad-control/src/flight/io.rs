@@ -213,9 +213,7 @@ impl fmt::Display for FlightError {
             FlightError::SampleOutOfRange => {
                 f.write_str("sample value is outside the physical range of the sensors")
             }
-            FlightError::HeightOutOfRange => {
-                f.write_str("height is outside the altimeter's range")
-            }
+            FlightError::HeightOutOfRange => f.write_str("height is outside the altimeter's range"),
             FlightError::NonFiniteSetPoint => f.write_str("set point is NaN or infinite"),
             FlightError::MissingSample => f.write_str("the sample never reached the controller"),
         }
@@ -284,7 +282,7 @@ pub(super) fn check_sample<'a>(
         });
     }
     if let Some(h) = s.height_m
-        && !(h >= 0.0 && h <= MAX_HEIGHT_M)
+        && !(0.0..=MAX_HEIGHT_M).contains(&h)
     {
         return Err(if h.is_finite() {
             FlightError::HeightOutOfRange

@@ -15,8 +15,8 @@ mod supervisor;
 pub use config::{AttitudeEstimator, FlightConfig, PositionFilterKind};
 pub use control::{FlightLoops, LoopOutput};
 pub use io::{
-    Estimate, FlightError, FlightMode, FlightOutput, ImuSample, MAX_ACCEL_G,
-    MAX_GYRO_RAD_S, MAX_HEIGHT_M, PWM_FULL_SCALE, PositionFix, Rejected, SetPoints,
+    Estimate, FlightError, FlightMode, FlightOutput, ImuSample, MAX_ACCEL_G, MAX_GYRO_RAD_S,
+    MAX_HEIGHT_M, PWM_FULL_SCALE, PositionFix, Rejected, SetPoints,
 };
 
 use estimation::Estimation;

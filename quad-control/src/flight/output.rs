@@ -56,10 +56,11 @@ impl MotorOutput {
             }
         });
         let full = f32::from(PWM_FULL_SCALE);
-        // In 0..=511 by the clamp, so adding one half and truncating rounds to nearest.
+        // In 0..=511 by the clamp, so adding one half and truncating rounds to nearest (the
+        // i32 conversion, a plain truncation, is exact for every value here).
         Commands {
             fraction: counts.map(|n| n / full),
-            pwm: counts.map(|n| (n + 0.5) as u16),
+            pwm: counts.map(|n| (n + 0.5) as i32 as u16),
         }
     }
 }

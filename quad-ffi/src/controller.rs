@@ -360,7 +360,8 @@ pub unsafe extern "C" fn quad_controller_step(
                 sample: ImuSample {
                     gyro_rad_s: [s.gx_rad_s, s.gy_rad_s, s.gz_rad_s],
                     accel_g: [s.ax_g, s.ay_g, s.az_g],
-                    height_m: (s.h_meas != 0).then_some(s.h_cm / 100.0),
+                    // A non-finite h_cm is refused even without h_meas (as documented).
+                    height_m: (s.h_meas != 0 || !s.h_cm.is_finite()).then_some(s.h_cm / 100.0),
                     dt_s: s.dt_s as f32,
                 },
                 setpoints: setpoints(
@@ -415,7 +416,7 @@ pub unsafe extern "C" fn quad_controller_step_si(
                         s.ay_m_s2 / QUAD_G_M_S2,
                         s.az_m_s2 / QUAD_G_M_S2,
                     ],
-                    height_m: (s.h_meas != 0).then_some(s.h_m),
+                    height_m: (s.h_meas != 0 || !s.h_m.is_finite()).then_some(s.h_m),
                     dt_s: s.dt_s as f32,
                 },
                 setpoints: setpoints(

@@ -250,11 +250,11 @@ impl FlightController {
     ) -> Result<bool, FlightError> {
         let plausible = io::check_sample(s, sp, fix, self.dt_min_s, self.dt_max_s)?;
         let fix_use = self.estimation.update(s, plausible)?;
-        let est = *self.estimation.estimate();
+        let est = self.estimation.estimate();
         let k = self.loops.tilt_for_share(self.estimation.vertical_share());
         match self
             .supervisor
-            .fly(&mut self.loops, sp, &est, fix_use.dt_s, s.dt_s, k)?
+            .fly(&mut self.loops, sp, est, fix_use.dt_s, s.dt_s, k)?
         {
             Some(command) => self.command = command,
             None => {

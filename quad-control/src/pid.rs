@@ -255,7 +255,7 @@ impl fmt::Display for PidError {
 
 impl core::error::Error for PidError {}
 
-/// A PID channel: its configuration and state (40 bytes of state besides the config).
+/// A PID channel: its configuration and state.
 ///
 /// Non-finite rule: an input with a NaN or infinite field, or a `dt_s` that is not finite and
 /// positive, returns an error and leaves the state exactly as it was (so the caller can keep

@@ -17,8 +17,8 @@ pub(crate) fn bounded(x: f32) -> f32 {
 }
 
 /// `true` if every value is finite. `v * 0` is a zero for finite `v` and NaN for an infinity
-/// or NaN, so the sum of them is zero exactly when every value is finite: two arithmetic
-/// instructions per value and one compare, no branch per value.
+/// or NaN, so the sum of them is zero exactly when every value is finite: arithmetic and one
+/// compare, no branch per value.
 #[inline(always)]
 pub(crate) fn all_finite(values: &[f32]) -> bool {
     let mut acc = 0.0f32;
@@ -29,7 +29,7 @@ pub(crate) fn all_finite(values: &[f32]) -> bool {
 }
 
 /// Larger of two values, for values known not to be NaN (plain compare; `f32::max` also handles
-/// NaN, which costs a few instructions per call on the hot path).
+/// NaN, which these callers never pass).
 #[inline(always)]
 pub(crate) fn max_f(a: f32, b: f32) -> f32 {
     if a > b { a } else { b }

@@ -391,6 +391,7 @@ impl LocalController {
     /// [`crate::FlightController`] checks its sample and set points once and builds these from
     /// them and its (finite) estimators. Nothing here can fail, so the PIDs update in place.
     /// `k` is the tilt factor of `estimate` ([`LocalController::tilt_factor`]).
+    #[inline]
     pub(crate) fn run_checked(
         &mut self,
         setpoint: &LocalSetpoint,

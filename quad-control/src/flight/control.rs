@@ -138,6 +138,7 @@ impl FlightLoops {
     /// [`FlightLoops::step`] on checked inputs, with the tilt factor `k` of the estimate and,
     /// for the take-off ramp, the thrust channel given (tilt compensated) instead of the
     /// height loop's.
+    #[inline]
     pub(super) fn fly(
         &mut self,
         sp: &SetPoints,

@@ -93,6 +93,7 @@ impl Estimation {
     /// every filter as it was; within the checked ranges neither refuses). The fix comes last
     /// and alone: a fix refused here is reported, touches no filter and does not stop the rest
     /// of the sample.
+    #[inline]
     pub(super) fn update(
         &mut self,
         s: &ImuSample,

@@ -254,6 +254,7 @@ impl core::error::Error for Rejected {
 /// Checks every input of a step against its documented range: dt, gyro, accelerometer, a new
 /// height, the set points; returns the fix if it is plausible ([`PositionFix::is_plausible`]).
 /// An implausible fix is refused alone, not the sample.
+#[inline]
 pub(super) fn check_sample<'a>(
     s: &ImuSample,
     sp: &SetPoints,

@@ -43,6 +43,7 @@ impl MotorOutput {
     /// Commands for four motor speeds (rad/s, finite): 0 for a motor that is off (speed 0),
     /// else the map clamped to its command range; fractions of full scale, and 9-bit counts
     /// rounded to nearest (half up).
+    #[inline]
     pub(super) fn commands(&self, speeds: [f32; 4]) -> Commands {
         let counts = speeds.map(|w| {
             if w > 0.0 {

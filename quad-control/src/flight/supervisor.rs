@@ -160,6 +160,7 @@ impl Supervisor {
     /// One accepted sample: the mode's transition and what the loops fly (checked inputs; `k`
     /// the estimate's tilt factor, `position_dt_s` the time since the previous fix when this
     /// sample brought one). `None`: the motors are to stop (the mode is now motors off).
+    #[inline]
     pub(super) fn fly(
         &mut self,
         loops: &mut FlightLoops,

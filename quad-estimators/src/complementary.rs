@@ -189,9 +189,7 @@ impl ComplementaryFilter {
         let t = dt_s.min(2.0 * self.core.tau);
         let gp = self.rate_prev.unwrap_or(rate_rad_s);
         let ap = self.accel_prev.unwrap_or(self.angle);
-        let angle = ((2.0 * self.core.tau - t) * self.angle
-            + t * ap
-            + self.core.tau * t * (rate_rad_s + gp))
+        let angle = ((2.0 * self.core.tau - t) * self.angle + t * ap + self.core.tau * t * (rate_rad_s + gp))
             / (2.0 * self.core.tau);
         check_result(&[angle])?;
         self.angle = angle;

@@ -3,7 +3,7 @@
 use crate::error::{
     EstimatorError, check_dt, check_input, check_meas, check_positive, check_result,
 };
-use crate::first_order::{Cached, FirstOrderCore};
+use crate::first_order::{Cached, FirstOrderCore, first_order_constructors};
 
 /// Complementary filter, bilinear form: high-passed integrated gyro plus low-passed
 /// accelerometer angle (figure 4.4),
@@ -50,15 +50,9 @@ pub struct ComplementaryFilter {
     dev: f32,
 }
 
-impl ComplementaryFilter {
-    /// Crossover time constant `time_constant_s` (> 0, finite), per-call `dt`.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
-    pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::new(time_constant_s)?))
-    }
+first_order_constructors!(ComplementaryFilter);
 
+impl ComplementaryFilter {
     fn with_core(core: FirstOrderCore) -> Self {
         Self {
             core,
@@ -68,25 +62,6 @@ impl ComplementaryFilter {
             accel_prev: None,
             dev: 0.0,
         }
-    }
-
-    /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`, `sample_period_s`).
-    pub fn with_sample_period(
-        time_constant_s: f32,
-        sample_period_s: f32,
-    ) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::with_sample_period(
-            time_constant_s,
-            sample_period_s,
-        )?))
-    }
-
-    /// The crossover time constant in seconds.
-    pub fn time_constant_s(&self) -> f32 {
-        self.core.tau
     }
 
     /// The current angle estimate in rad.
@@ -189,7 +164,9 @@ impl ComplementaryFilter {
         let t = dt_s.min(2.0 * self.core.tau);
         let gp = self.rate_prev.unwrap_or(rate_rad_s);
         let ap = self.accel_prev.unwrap_or(self.angle);
-        let angle = ((2.0 * self.core.tau - t) * self.angle + t * ap + self.core.tau * t * (rate_rad_s + gp))
+        let angle = ((2.0 * self.core.tau - t) * self.angle
+            + t * ap
+            + self.core.tau * t * (rate_rad_s + gp))
             / (2.0 * self.core.tau);
         check_result(&[angle])?;
         self.angle = angle;

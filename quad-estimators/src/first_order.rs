@@ -91,3 +91,63 @@ impl FirstOrderCore {
         }
     }
 }
+
+/// The constructors and the time-constant accessor every [`FirstOrderCore`] filter has, written
+/// once: `new` (per-call `dt`), `with_sample_period` (coefficients precomputed for a fixed
+/// period) and `time_constant_s`; with `from_alpha` also the thesis' tuning form. The filter
+/// provides `fn with_core(FirstOrderCore) -> Self`, its start state.
+macro_rules! first_order_constructors {
+    ($ty:ident) => {
+        impl $ty {
+            /// A filter with time constant `time_constant_s` (> 0, finite) for per-call `dt`.
+            ///
+            /// # Errors
+            /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
+            pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
+                Ok(Self::with_core($crate::first_order::FirstOrderCore::new(
+                    time_constant_s,
+                )?))
+            }
+
+            /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`
+            /// (> 0, finite), used by `step` (and by `update` when `dt` equals the period).
+            ///
+            /// # Errors
+            /// [`EstimatorError::InvalidParameter`] (`time_constant_s`, `sample_period_s`).
+            pub fn with_sample_period(
+                time_constant_s: f32,
+                sample_period_s: f32,
+            ) -> Result<Self, EstimatorError> {
+                Ok(Self::with_core(
+                    $crate::first_order::FirstOrderCore::with_sample_period(
+                        time_constant_s,
+                        sample_period_s,
+                    )?,
+                ))
+            }
+
+            /// The time constant in seconds.
+            pub fn time_constant_s(&self) -> f32 {
+                self.core.tau
+            }
+        }
+    };
+    ($ty:ident, from_alpha) => {
+        first_order_constructors!($ty);
+
+        impl $ty {
+            /// The thesis' tuning form (4.28 for the low-pass, 4.30 for its derivative): the
+            /// pole `alpha = (2 tau - T) / (2 tau + T)` in `[0, 1)` at the fixed period `T`, so
+            /// `tau = T (1 + alpha) / (2 (1 - alpha))`. Larger `alpha` filters more.
+            ///
+            /// # Errors
+            /// [`EstimatorError::InvalidParameter`] (`alpha`, `sample_period_s`).
+            pub fn from_alpha(alpha: f32, sample_period_s: f32) -> Result<Self, EstimatorError> {
+                Ok(Self::with_core(
+                    $crate::first_order::FirstOrderCore::from_alpha(alpha, sample_period_s)?,
+                ))
+            }
+        }
+    };
+}
+pub(crate) use first_order_constructors;

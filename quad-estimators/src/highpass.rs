@@ -1,7 +1,7 @@
 //! Gyro integration through a first-order high-pass (thesis 4.7 to 4.9; section 4.2.2).
 
 use crate::error::{EstimatorError, check_dt, check_input, check_meas};
-use crate::first_order::{FirstOrder, FirstOrderCore};
+use crate::first_order::{FirstOrder, FirstOrderCore, first_order_constructors};
 
 /// Angle from the gyro rate through a high-pass and an integrator (figure 4.2):
 /// `Theta(s) = tau s/(tau s + 1) * G(s)/s = tau / (tau s + 1) * G(s)` (4.7), discretised
@@ -42,40 +42,15 @@ pub struct HighPassGyroIntegrator {
     rate_prev: Option<f32>,
 }
 
-impl HighPassGyroIntegrator {
-    /// High-pass time constant `time_constant_s` (> 0, finite; the thesis' `tau`), per-call `dt`.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
-    pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::new(time_constant_s)?))
-    }
+first_order_constructors!(HighPassGyroIntegrator);
 
+impl HighPassGyroIntegrator {
     fn with_core(core: FirstOrderCore) -> Self {
         Self {
             core,
             angle: 0.0,
             rate_prev: None,
         }
-    }
-
-    /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`, `sample_period_s`).
-    pub fn with_sample_period(
-        time_constant_s: f32,
-        sample_period_s: f32,
-    ) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::with_sample_period(
-            time_constant_s,
-            sample_period_s,
-        )?))
-    }
-
-    /// The time constant in seconds.
-    pub fn time_constant_s(&self) -> f32 {
-        self.core.tau
     }
 
     /// The current angle estimate in rad.

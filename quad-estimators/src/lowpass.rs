@@ -4,7 +4,7 @@ use crate::PositionVelocity;
 use crate::error::{
     EstimatorError, check_dt, check_meas, check_position_fix, check_positive, check_result,
 };
-use crate::first_order::FirstOrderCore;
+use crate::first_order::{FirstOrderCore, first_order_constructors};
 
 /// First-order low-pass `FP(s) = P(s) / (tau s + 1)` (figure 4.7), discretised exactly by the
 /// bilinear transform (4.8):
@@ -43,15 +43,9 @@ pub struct LowPass {
     dev: f32,
 }
 
-impl LowPass {
-    /// A low-pass with time constant `time_constant_s` (> 0, finite) for per-call `dt`.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
-    pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::new(time_constant_s)?))
-    }
+first_order_constructors!(LowPass, from_alpha);
 
+impl LowPass {
     fn with_core(core: FirstOrderCore) -> Self {
         Self {
             core,
@@ -59,46 +53,6 @@ impl LowPass {
             u_prev: None,
             dev: 0.0,
         }
-    }
-
-    /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`, used by
-    /// [`step`](Self::step) (and by [`update`](Self::update) when `dt` equals the period).
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`, `sample_period_s`).
-    pub fn with_sample_period(
-        time_constant_s: f32,
-        sample_period_s: f32,
-    ) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::with_sample_period(
-            time_constant_s,
-            sample_period_s,
-        )?))
-    }
-
-    /// The thesis' tuning form (4.28): `alpha_1 = (2 tau - T) / (2 tau + T)` in `[0, 1)` at the
-    /// fixed period `T`, so `tau = T (1 + alpha_1) / (2 (1 - alpha_1))`. Larger `alpha_1`
-    /// filters more.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`alpha`, `sample_period_s`).
-    ///
-    /// # Example
-    /// ```
-    /// use quad_estimators::LowPass;
-    /// let lp = LowPass::from_alpha(0.8, 0.05).unwrap();
-    /// approx::assert_relative_eq!(lp.time_constant_s(), 0.05 * 1.8 / 0.4, max_relative = 1e-6);
-    /// ```
-    pub fn from_alpha(alpha: f32, sample_period_s: f32) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::from_alpha(
-            alpha,
-            sample_period_s,
-        )?))
-    }
-
-    /// The time constant in seconds.
-    pub fn time_constant_s(&self) -> f32 {
-        self.core.tau
     }
 
     /// The current output.
@@ -204,51 +158,15 @@ pub struct LowPassDerivative {
     p_prev: Option<f32>,
 }
 
-impl LowPassDerivative {
-    /// A low-pass derivative with time constant `time_constant_s` (> 0) for per-call `dt`.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`).
-    pub fn new(time_constant_s: f32) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::new(time_constant_s)?))
-    }
+first_order_constructors!(LowPassDerivative, from_alpha);
 
+impl LowPassDerivative {
     fn with_core(core: FirstOrderCore) -> Self {
         Self {
             core,
             v: 0.0,
             p_prev: None,
         }
-    }
-
-    /// As [`new`](Self::new), with coefficients precomputed for `sample_period_s`.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`time_constant_s`, `sample_period_s`).
-    pub fn with_sample_period(
-        time_constant_s: f32,
-        sample_period_s: f32,
-    ) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::with_sample_period(
-            time_constant_s,
-            sample_period_s,
-        )?))
-    }
-
-    /// The thesis' tuning form (4.30): `alpha_2` in `[0, 1)` at the fixed period `T`.
-    ///
-    /// # Errors
-    /// [`EstimatorError::InvalidParameter`] (`alpha`, `sample_period_s`).
-    pub fn from_alpha(alpha: f32, sample_period_s: f32) -> Result<Self, EstimatorError> {
-        Ok(Self::with_core(FirstOrderCore::from_alpha(
-            alpha,
-            sample_period_s,
-        )?))
-    }
-
-    /// The time constant in seconds.
-    pub fn time_constant_s(&self) -> f32 {
-        self.core.tau
     }
 
     /// The current velocity estimate (units of the position per second).

@@ -95,9 +95,7 @@ impl AttitudePair {
         let tilt = || AccelTilt::from_accel(accel_g[0], accel_g[1], accel_g[2]).ok();
         let next = match *self {
             Self::HighPass(f) => Self::HighPass(next_pair(f, rates_rad_s, None, dt_s)?),
-            Self::Complementary(f) => {
-                Self::Complementary(next_pair(f, rates_rad_s, tilt(), dt_s)?)
-            }
+            Self::Complementary(f) => Self::Complementary(next_pair(f, rates_rad_s, tilt(), dt_s)?),
             Self::Kalman(f) => Self::Kalman(next_pair(f, rates_rad_s, tilt(), dt_s)?),
             Self::ArDrone(f) => Self::ArDrone(next_pair(f, rates_rad_s, tilt(), dt_s)?),
         };

@@ -2,8 +2,8 @@
 
 use crate::PositionVelocity;
 use crate::error::{
-    EstimatorError, check_acceleration, check_dt, check_meas, check_position_fix, check_non_negative, check_positive,
-    check_result,
+    EstimatorError, check_acceleration, check_dt, check_meas, check_non_negative,
+    check_position_fix, check_positive, check_result,
 };
 use num_traits::Float;
 

@@ -81,10 +81,7 @@ fn each_position_filter_refuses_an_absurd_fix() {
     assert_eq!(c.update(3.4e38, 0.0, DT), oor);
     assert_eq!(k.update(3.4e38, 0.0, DT), oor);
     assert_eq!(k.correct(3.4e38), oor);
-    assert_eq!(
-        k.predict(-3.4e38, DT),
-        Err(EstimatorError::InputOutOfRange)
-    );
+    assert_eq!(k.predict(-3.4e38, DT), Err(EstimatorError::InputOutOfRange));
     assert_eq!((lp, c, k), (lp0, c0, k0));
 }
 

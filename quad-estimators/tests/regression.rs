@@ -358,7 +358,10 @@ fn an_extreme_sample_is_forgotten_once_it_leaves_the_window() {
     let mut w = TimedRegressionDerivative::<3>::new();
     let before = (d, w);
     assert_eq!(d.update(3e38), Err(EstimatorError::MeasurementOutOfRange));
-    assert_eq!(w.update(-3e38, 0.04), Err(EstimatorError::MeasurementOutOfRange));
+    assert_eq!(
+        w.update(-3e38, 0.04),
+        Err(EstimatorError::MeasurementOutOfRange)
+    );
     assert_eq!((d, w), before);
     // The largest plausible sample, then an ordinary ramp.
     assert_eq!(d.update(REGRESSION_MAX_ABS_SAMPLE), Ok(None));

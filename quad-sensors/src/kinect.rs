@@ -50,11 +50,41 @@ pub struct KinectConfig {
     pub y: KinectAxis,
 }
 
+impl Default for KinectConfig {
+    /// [`KinectConfig::measured`]: the noise Table 3.2 measured.
+    fn default() -> Self {
+        Self::measured()
+    }
+}
+
 impl KinectConfig {
+    /// The Kinect as Table 3.2 measured it, the default (and what the simulator flies): equation
+    /// 3.10's scales, offsets, x noise and ranges ([`KinectConfig::thesis`]) with the y noise
+    /// the table gives by the thesis' own method, sigma 0.026 m (the mean `Y_std` of the rows the
+    /// y fit used; `docs/errata.md`, test `kinect_y_sigma_does_not_follow_from_table_3_2`).
+    ///
+    /// # Example
+    /// ```
+    /// use quad_sensors::KinectConfig;
+    /// let c = KinectConfig::measured();
+    /// approx::assert_relative_eq!(c.y.noise_std_m, 0.026);
+    /// assert_eq!(c.x, KinectConfig::thesis().x);
+    /// assert_eq!(c, KinectConfig::default());
+    /// ```
+    pub fn measured() -> Self {
+        let mut c = Self::thesis();
+        c.y.noise_std_m = Self::MEASURED_Y_NOISE_STD_M;
+        c
+    }
+
+    /// Table 3.2's y noise, m: the mean `Y_std` of the rows the y fit of equation 3.10 used.
+    pub const MEASURED_Y_NOISE_STD_M: f32 = 0.026;
+
     /// Equation 3.10 as printed, at the Kinect's 30 Hz: x scale 1 - 0.1153, offset 0.297 m,
     /// sigma 0.025 m for 1.641 < x < 3.936 m; y scale 1 + 0.3637, offset -1.1203 m, sigma
     /// 0.007 m for 2.009 < y < 3.837 m. (The y sigma does not follow from Table 3.2, which gives
-    /// 0.026 m by the thesis' own method; see `docs/errata.md`.)
+    /// 0.026 m by the thesis' own method; see `docs/errata.md`. [`KinectConfig::measured`], the
+    /// default, uses that.)
     pub fn thesis() -> Self {
         Self {
             rate_hz: 30.0,

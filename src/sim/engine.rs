@@ -188,7 +188,7 @@ impl Models {
             gyro: GyroConfig::thesis(),
             accelerometer: AccelerometerConfig::ardrone(),
             altimeter: AltimeterConfig::thesis(),
-            kinect: KinectConfig::thesis(),
+            kinect: KinectConfig::measured(),
             preroll_s: 8.0,
         }
     }

@@ -114,7 +114,10 @@ impl RollPitchTrig {
             cos_pitch: cth,
         } = *self;
         let [p, q, r] = body_rate_rad_s;
-        if ![sphi, cphi, sth, cth, p, q, r].iter().all(|v| v.is_finite()) {
+        if ![sphi, cphi, sth, cth, p, q, r]
+            .iter()
+            .all(|v| v.is_finite())
+        {
             return Err(RotationError::NonFinite);
         }
         if cth.abs() <= Self::MIN_COS_PITCH {

@@ -151,7 +151,10 @@ fn guard_band_edges() {
         sin_pitch: 0.995,
         ..RollPitchTrig::LEVEL
     };
-    assert_eq!(at.euler_rates([1.0, 1.0, 1.0]), Err(RotationError::GimbalLock));
+    assert_eq!(
+        at.euler_rates([1.0, 1.0, 1.0]),
+        Err(RotationError::GimbalLock)
+    );
     let out = RollPitchTrig {
         cos_pitch: 0.100_001,
         ..at
@@ -162,7 +165,10 @@ fn guard_band_edges() {
     // Pitch exactly 90 degrees either way, and the fallback there.
     for pitch in [core::f32::consts::FRAC_PI_2, -core::f32::consts::FRAC_PI_2] {
         let t = RollPitchTrig::from_angles(0.4, pitch);
-        assert_eq!(t.euler_rates([0.1, 0.2, 0.3]), Err(RotationError::GimbalLock));
+        assert_eq!(
+            t.euler_rates([0.1, 0.2, 0.3]),
+            Err(RotationError::GimbalLock)
+        );
         assert_eq!(t.euler_rates_or_body([0.1, 0.2, 0.3]), [0.1, 0.2, 0.3]);
     }
 }
@@ -170,7 +176,10 @@ fn guard_band_edges() {
 #[test]
 fn refusals() {
     let t = RollPitchTrig::LEVEL;
-    assert_eq!(t.euler_rates([f32::NAN, 0.0, 0.0]), Err(RotationError::NonFinite));
+    assert_eq!(
+        t.euler_rates([f32::NAN, 0.0, 0.0]),
+        Err(RotationError::NonFinite)
+    );
     let bad = RollPitchTrig {
         sin_roll: f32::INFINITY,
         ..t

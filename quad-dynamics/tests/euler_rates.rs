@@ -98,7 +98,7 @@ proptest! {
     /// of quad-control's former `wrap_pi`, bit for bit: in the range the flight step wraps
     /// (|x| < 2 pi: a wrapped angle plus a small step, or the difference of two) ...
     #[test]
-    fn f32_wrap_is_the_exact_remainder(x in -6.283f32..6.283) {
+    fn f32_wrap_is_the_exact_remainder(x in -core::f32::consts::TAU..core::f32::consts::TAU) {
         prop_assert_eq!(wrap_angle(x).to_bits(), wrap_by_rem(x).to_bits());
     }
 

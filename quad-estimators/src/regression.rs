@@ -130,7 +130,9 @@ impl<const N: usize> Window<N> {
         self.y_last = y;
         self.since_resum += 1;
         let (den, _) = self.centred();
-        let cancels = self.count >= 2 && !(self.suu.max(removed_sq) <= REBASE_RATIO * den);
+        let magnitude = self.suu.max(removed_sq);
+        // (A NaN centred sum counts as cancelling.)
+        let cancels = self.count >= 2 && (den.is_nan() || magnitude > REBASE_RATIO * den);
         if self.since_resum >= N || gap || cancels {
             self.resum();
         }

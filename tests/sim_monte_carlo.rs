@@ -56,8 +56,9 @@ fn realistic_hover_and_circle_never_diverge() {
         hover.stats["hover_rms_position_error_m"].worst,
     );
     assert!(radial.worst <= 10.0, "worst circle: {radial:?}");
-    // The camera noise (2.5 cm on x) through the 0.1 s low-pass and the loop gives a median
-    // of 1.7 cm (worst 4.0 cm over the 1000 seeds); 8 cm, a third of the hull's radius, would
-    // be a hover visibly wandering off its point.
+    // The camera noise (2.5 cm on x, 2.6 cm on y as Table 3.2 measured it) through the 0.1 s
+    // low-pass and the loop leaves the hover a few centimetres off its point
+    // (docs/experiments.md); 8 cm, a third of the hull's radius, would be a hover visibly
+    // wandering off its point.
     assert!(hover.stats["hover_rms_position_error_m"].worst <= 0.08);
 }

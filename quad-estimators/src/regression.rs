@@ -37,15 +37,13 @@ const GAP_FACTOR: f32 = 4.0;
 struct Window<const N: usize> {
     xs: [f32; N],
     ys: [f32; N],
-    /// Index where the next sample is written (the oldest sample once the window is full).
-    head: usize,
+    /// Index where the next sample is written (the oldest sample once the window is full);
+    /// `N <= u16::MAX` is checked at compile time.
+    head: u16,
     /// Samples in the window, `<= N`.
-    count: usize,
+    count: u16,
     /// Samples since the last exact re-summation.
-    since_resum: usize,
-    /// The newest sample, in the frame of `xs` and as given.
-    x_last: f32,
-    y_last: f32,
+    since_resum: u16,
     /// The origin of the sums' values: the newest sample at the last re-summation (whose time
     /// is the origin of `xs`).
     y0: f32,
@@ -62,8 +60,6 @@ impl<const N: usize> Window<N> {
         head: 0,
         count: 0,
         since_resum: 0,
-        x_last: 0.0,
-        y_last: 0.0,
         y0: 0.0,
         su: 0.0,
         sv: 0.0,
@@ -71,11 +67,25 @@ impl<const N: usize> Window<N> {
         suv: 0.0,
     };
 
+    /// Samples in the window.
+    fn len(&self) -> usize {
+        usize::from(self.count)
+    }
+
+    /// The newest sample `(x, y)` (zeros in an empty window).
+    fn newest(&self) -> (f32, f32) {
+        let i = (usize::from(self.head) + N - 1) % N;
+        match (self.xs.get(i), self.ys.get(i)) {
+            (Some(&x), Some(&y)) if self.count > 0 => (x, y),
+            _ => (0.0, 0.0),
+        }
+    }
+
     /// Time from the oldest to the newest sample (0 with fewer than two samples).
     fn span(&self) -> f32 {
-        let oldest = (self.head + N - self.count) % N;
+        let oldest = (usize::from(self.head) + N - self.len()) % N;
         match self.xs.get(oldest) {
-            Some(x) if self.count >= 2 => self.x_last - x,
+            Some(x) if self.count >= 2 => self.newest().0 - x,
             _ => 0.0,
         }
     }
@@ -92,18 +102,19 @@ impl<const N: usize> Window<N> {
         )
     }
 
-    /// Adds `(x_last + dx, y)`, dropping the oldest sample of a full window.
+    /// Adds `(x_newest + dx, y)`, dropping the oldest sample of a full window.
     fn push(&mut self, y: f32, dx: f32) {
         let gap = self.count >= 1 && dx > GAP_FACTOR * self.span();
         let x = if self.count == 0 {
             self.y0 = y;
             0.0
         } else {
-            self.x_last + dx
+            self.newest().0 + dx
         };
         let mut removed_sq = 0.0_f32;
-        if self.count == N {
-            if let (Some(&uo), Some(&yo)) = (self.xs.get(self.head), self.ys.get(self.head)) {
+        let head = usize::from(self.head);
+        if self.len() == N {
+            if let (Some(&uo), Some(&yo)) = (self.xs.get(head), self.ys.get(head)) {
                 let vo = yo - self.y0;
                 removed_sq = uo * uo;
                 self.su -= uo;
@@ -121,19 +132,18 @@ impl<const N: usize> Window<N> {
         self.suv += u * v;
         // `head < N` always (it only ever advances modulo N); `get_mut` instead of indexing
         // keeps the step free of a bounds-check panic path.
-        if let (Some(xs), Some(ys)) = (self.xs.get_mut(self.head), self.ys.get_mut(self.head)) {
+        if let (Some(xs), Some(ys)) = (self.xs.get_mut(head), self.ys.get_mut(head)) {
             *xs = x;
             *ys = y;
         }
-        self.head = (self.head + 1) % N;
-        self.x_last = x;
-        self.y_last = y;
+        // `< N <= u16::MAX`: the conversion is exact.
+        self.head = ((head + 1) % N) as u16;
         self.since_resum += 1;
         let (den, _) = self.centred();
         let magnitude = self.suu.max(removed_sq);
         // (A NaN centred sum counts as cancelling.)
         let cancels = self.count >= 2 && (den.is_nan() || magnitude > REBASE_RATIO * den);
-        if self.since_resum >= N || gap || cancels {
+        if usize::from(self.since_resum) >= N || gap || cancels {
             self.resum();
         }
     }
@@ -141,10 +151,11 @@ impl<const N: usize> Window<N> {
     /// Moves the origin to the newest sample (its time 0, its value `y0`) and re-sums exactly
     /// (O(N), once every N samples and after a gap).
     fn resum(&mut self) {
-        let (x0, y0) = (self.x_last, self.y_last);
+        let (x0, y0) = self.newest();
         let (mut su, mut sv, mut suu, mut suv) = (0.0, 0.0, 0.0, 0.0);
         // While filling, the samples are at 0..count; once full, everywhere.
-        for (x, &y) in self.xs.iter_mut().zip(&self.ys).take(self.count) {
+        let count = self.len();
+        for (x, &y) in self.xs.iter_mut().zip(&self.ys).take(count) {
             *x -= x0;
             let (u, v) = (*x, y - y0);
             su += u;
@@ -152,7 +163,6 @@ impl<const N: usize> Window<N> {
             suu += u * u;
             suv += u * v;
         }
-        self.x_last = 0.0;
         self.y0 = y0;
         (self.su, self.sv, self.suu, self.suv) = (su, sv, suu, suv);
         self.since_resum = 0;
@@ -160,7 +170,7 @@ impl<const N: usize> Window<N> {
 
     /// `true` if every sum is finite.
     fn sums_finite(&self) -> bool {
-        [self.su, self.sv, self.suu, self.suv, self.x_last]
+        [self.su, self.sv, self.suu, self.suv, self.newest().0]
             .iter()
             .all(|v| v.is_finite())
     }
@@ -199,7 +209,7 @@ fn check_sample(y: f32) -> Result<(), EstimatorError> {
 /// - Plausible input: `|y| <=` [`REGRESSION_MAX_ABS_SAMPLE`]; beyond it a sample is refused.
 /// - Until two samples have arrived the slope is undefined and [`update`](Self::update)
 ///   returns `Ok(None)`; with `2 <= count < N` the fit uses the samples available.
-/// - `N >= 2` is checked at compile time.
+/// - `2 <= N <= 65535` is checked at compile time.
 /// - Missing samples: there is nothing to predict; skip the update. This variant assumes the
 ///   samples it is given are one period apart, so when samples can be dropped (or `dt`
 ///   jitters) use [`TimedRegressionDerivative`].
@@ -223,7 +233,10 @@ pub struct RegressionDerivative<const N: usize> {
 }
 
 impl<const N: usize> RegressionDerivative<N> {
-    const WINDOW_OK: () = assert!(N >= 2, "the regression window needs N >= 2 samples");
+    const WINDOW_OK: () = assert!(
+        N >= 2 && N <= u16::MAX as usize,
+        "the regression window needs 2 <= N <= 65535 samples"
+    );
 
     /// A derivative estimator for samples `sample_period_s` seconds apart (> 0, finite).
     ///
@@ -281,7 +294,7 @@ impl<const N: usize> RegressionDerivative<N> {
 
     /// Samples in the window (`0..=N`).
     pub fn len(&self) -> usize {
-        self.window.count
+        self.window.len()
     }
 
     /// `true` before the first sample.
@@ -291,7 +304,7 @@ impl<const N: usize> RegressionDerivative<N> {
 
     /// The current derivative estimate in units per second, `None` with fewer than two samples.
     pub fn derivative(&self) -> Option<f32> {
-        let n = self.window.count;
+        let n = self.window.len();
         if n < 2 {
             return None;
         }
@@ -342,7 +355,7 @@ impl<const N: usize> RegressionDerivative<N> {
 /// - Very large `dt` (a dropped run of samples) is valid: the fit then spans the gap and
 ///   returns the mean slope across it; the window forgets the gap after `N - 1` more samples
 ///   and is then exact on the new samples again.
-/// - `N >= 2` is checked at compile time.
+/// - `2 <= N <= 65535` is checked at compile time.
 /// - Plausible input: `|y| <=` [`REGRESSION_MAX_ABS_SAMPLE`]; beyond it a sample is refused.
 ///
 /// # Example
@@ -369,7 +382,10 @@ impl<const N: usize> Default for TimedRegressionDerivative<N> {
 }
 
 impl<const N: usize> TimedRegressionDerivative<N> {
-    const WINDOW_OK: () = assert!(N >= 2, "the regression window needs N >= 2 samples");
+    const WINDOW_OK: () = assert!(
+        N >= 2 && N <= u16::MAX as usize,
+        "the regression window needs 2 <= N <= 65535 samples"
+    );
 
     /// An empty estimator.
     pub fn new() -> Self {
@@ -426,7 +442,7 @@ impl<const N: usize> TimedRegressionDerivative<N> {
 
     /// Samples in the window (`0..=N`).
     pub fn len(&self) -> usize {
-        self.window.count
+        self.window.len()
     }
 
     /// `true` before the first sample.

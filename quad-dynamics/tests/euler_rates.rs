@@ -98,7 +98,7 @@ proptest! {
     /// of quad-control's former `wrap_pi`, bit for bit: in the range the flight step wraps
     /// (|x| < 2 pi: a wrapped angle plus a small step, or the difference of two) ...
     #[test]
-    fn f32_wrap_is_the_exact_remainder(x in -6.283f32..6.283) {
+    fn f32_wrap_is_the_exact_remainder(x in -core::f32::consts::TAU..core::f32::consts::TAU) {
         prop_assert_eq!(wrap_angle(x).to_bits(), wrap_by_rem(x).to_bits());
     }
 
@@ -151,7 +151,10 @@ fn guard_band_edges() {
         sin_pitch: 0.995,
         ..RollPitchTrig::LEVEL
     };
-    assert_eq!(at.euler_rates([1.0, 1.0, 1.0]), Err(RotationError::GimbalLock));
+    assert_eq!(
+        at.euler_rates([1.0, 1.0, 1.0]),
+        Err(RotationError::GimbalLock)
+    );
     let out = RollPitchTrig {
         cos_pitch: 0.100_001,
         ..at
@@ -162,7 +165,10 @@ fn guard_band_edges() {
     // Pitch exactly 90 degrees either way, and the fallback there.
     for pitch in [core::f32::consts::FRAC_PI_2, -core::f32::consts::FRAC_PI_2] {
         let t = RollPitchTrig::from_angles(0.4, pitch);
-        assert_eq!(t.euler_rates([0.1, 0.2, 0.3]), Err(RotationError::GimbalLock));
+        assert_eq!(
+            t.euler_rates([0.1, 0.2, 0.3]),
+            Err(RotationError::GimbalLock)
+        );
         assert_eq!(t.euler_rates_or_body([0.1, 0.2, 0.3]), [0.1, 0.2, 0.3]);
     }
 }
@@ -170,7 +176,10 @@ fn guard_band_edges() {
 #[test]
 fn refusals() {
     let t = RollPitchTrig::LEVEL;
-    assert_eq!(t.euler_rates([f32::NAN, 0.0, 0.0]), Err(RotationError::NonFinite));
+    assert_eq!(
+        t.euler_rates([f32::NAN, 0.0, 0.0]),
+        Err(RotationError::NonFinite)
+    );
     let bad = RollPitchTrig {
         sin_roll: f32::INFINITY,
         ..t

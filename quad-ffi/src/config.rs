@@ -36,7 +36,17 @@ pub const QUAD_POSITION_KALMAN: i32 = 2;
 /// Units (output per error): the height channel outputs rotor speed (rad/s of the motor shaft)
 /// per m of height error; roll, pitch and yaw rotor speed per rad; the position channels earth
 /// acceleration (m/s^2) per m. The limits, integrator bands and the mixer keep quad-control's
-/// AR.Drone values.
+/// AR.Drone values (`tests/abi.rs` checks these against `FlightConfig::ardrone()`):
+///
+/// | channel | integrator band (integrates only while \|error\| <= band) | error limit |
+/// |---|---|---|
+/// | height | 0.05 m | 1 m |
+/// | roll, pitch | 0.03 rad | 0.6 rad |
+/// | yaw | 0.05 rad | 0.6 rad |
+/// | x, y (position hold) | 0.1 m | 2 m |
+///
+/// Outside its band a channel is P + D only, so a set-point step does not wind the integrator
+/// up; the integrator is also stopped while the mixer saturates that channel.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadPidGains {
@@ -300,7 +310,7 @@ impl Default for QuadConfig {
 /// `out` must be NULL or valid for writing one `quad_config`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn quad_config_default(out: *mut QuadConfig) -> QuadStatus {
-    crate::controller::boundary(|| {
+    ffi_boundary!({
         if out.is_null() {
             return QuadStatus::NullPointer;
         }
@@ -319,14 +329,10 @@ pub unsafe extern "C" fn quad_config_default(out: *mut QuadConfig) -> QuadStatus
 /// `config` must be NULL or point to a readable `quad_config`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn quad_config_validate(config: *const QuadConfig) -> QuadStatus {
-    crate::controller::boundary(|| {
-        // SAFETY: the caller guarantees NULL or a readable, aligned quad_config.
-        match unsafe { config.as_ref() } {
-            None => QuadStatus::NullPointer,
-            Some(c) => match c.validate() {
-                Ok(()) => QuadStatus::Ok,
-                Err(e) => e,
-            },
+    ffi_boundary!({
+        match try_ref!(config).validate() {
+            Ok(()) => QuadStatus::Ok,
+            Err(e) => e,
         }
     })
 }

@@ -27,7 +27,11 @@ pub enum QuadStatus {
     /// The step ran but the position fix had a NaN or infinite field and was dropped (the rest
     /// of the sample was used); the output is fresh. Reported before `SETPOINT_CLAMPED`.
     FixRejected = 2,
-    /// A required pointer argument was NULL. Nothing was read or written.
+    /// A required pointer argument was NULL. What was written then is each function's own
+    /// rule: the out-pointers that are not NULL are set as documented (`quad_controller_new`:
+    /// `*out` = NULL); the step with a NULL `sample` or `setpoint` counts the sample as rejected
+    /// (toward the failsafe) and writes the command to send, with a NULL `controller` it writes
+    /// motors off, with a NULL `out` it does nothing at all.
     NullPointer = 16,
     /// The configuration failed validation (a gain, limit or time constant out of its range).
     InvalidConfig = 17,
@@ -41,12 +45,15 @@ pub enum QuadStatus {
     InvalidSetpoint = 20,
     /// A finite sample that an estimator or loop cannot take (it would overflow).
     OutOfRange = 21,
-    /// An internal error was caught at the C boundary (a Rust panic: a bug in quad). The
-    /// controller state was restored to what it was before the call and the sample counted
-    /// as rejected.
+    /// An internal error was caught at the C boundary (a Rust panic: a bug in quad; desktop
+    /// build only, the firmware build cannot panic). The controller is poisoned: the step
+    /// writes motors off and returns this until `quad_controller_reset`.
     Internal = 22,
     /// `quad_controller_new` could not allocate the controller.
     OutOfMemory = 23,
+    /// The storage given to `quad_controller_init` is smaller than `quad_controller_size()` or
+    /// not aligned to `quad_controller_align()`.
+    InvalidStorage = 24,
 }
 
 impl QuadStatus {
@@ -90,6 +97,7 @@ impl QuadStatus {
             Self::OutOfRange => c"sample out of the estimators' range",
             Self::Internal => c"internal error caught at the C boundary",
             Self::OutOfMemory => c"out of memory",
+            Self::InvalidStorage => c"controller storage too small or misaligned",
         }
     }
 
@@ -109,7 +117,7 @@ impl QuadStatus {
 }
 
 /// Every status, in value order.
-pub(crate) const ALL_STATUSES: [QuadStatus; 11] = [
+pub(crate) const ALL_STATUSES: [QuadStatus; 12] = [
     QuadStatus::Ok,
     QuadStatus::SetpointClamped,
     QuadStatus::FixRejected,
@@ -121,6 +129,7 @@ pub(crate) const ALL_STATUSES: [QuadStatus; 11] = [
     QuadStatus::OutOfRange,
     QuadStatus::Internal,
     QuadStatus::OutOfMemory,
+    QuadStatus::InvalidStorage,
 ];
 
 impl fmt::Display for QuadStatus {

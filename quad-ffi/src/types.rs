@@ -262,10 +262,12 @@ impl QuadReference {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct QuadOutput {
     /// Motor commands as fractions of full scale, each in `0.0..=1.0`, for the driver's
-    /// threaded motor wrapper (which sends `m * 511`).
+    /// threaded motor wrapper, which sends `(int)(m * 511)`: `motor[i]` is `pwm[i] / 511`
+    /// rounded up to the next float, so that this truncation gives exactly `pwm[i]`, whether
+    /// the product is computed in float or in double (tested for every count).
     pub motor: [f32; 4],
-    /// The same commands as 9-bit PWM counts for the raw motor board, each in `0..=511`:
-    /// `pwm[i]` is `motor[i] * 511` rounded to the nearest count.
+    /// The commands as 9-bit PWM counts for the raw motor board, each in `0..=511`: the
+    /// controller's command rounded to the nearest count. The command the drone flies.
     pub pwm: [u16; 4],
     /// Commanded motor shaft speeds in rad/s (0 when off), same order.
     pub motor_speed_rad_s: [f32; 4],
@@ -280,12 +282,32 @@ pub struct QuadOutput {
     pub reference: QuadReference,
 }
 
+/// `pwm / 511` rounded up to a float: the fraction whose product with 511 truncates to `pwm`,
+/// in float and in double arithmetic (the float nearest `pwm / 511` can lie just below it).
+#[must_use]
+pub fn fraction_of_pwm(pwm: u16) -> f32 {
+    let n = f32::from(pwm);
+    let m = n / f32::from(QUAD_PWM_MAX);
+    // The product of a float and 511 is exact in double: compare there.
+    if f64::from(m) * f64::from(QUAD_PWM_MAX) < f64::from(n) {
+        f32::from_bits(m.to_bits() + 1)
+    } else {
+        m
+    }
+}
+
 impl QuadOutput {
     /// The C view of a step's output.
     pub(crate) fn of(o: &FlightOutput) -> Self {
         let e = &o.estimate;
+        let [p0, p1, p2, p3] = o.motor_pwm;
         Self {
-            motor: o.motor_fraction,
+            motor: [
+                fraction_of_pwm(p0),
+                fraction_of_pwm(p1),
+                fraction_of_pwm(p2),
+                fraction_of_pwm(p3),
+            ],
             pwm: o.motor_pwm,
             motor_speed_rad_s: o.motor_speed_rad_s,
             mode: o.mode.into(),

@@ -97,9 +97,10 @@ impl Handle {
         h
     }
 
+    /// A copy of the whole controller.
     fn snapshot(&self) -> QuadController {
-        // SAFETY: live controller; QuadController is Copy.
-        unsafe { *self.0 }
+        // SAFETY: live controller.
+        unsafe { (*self.0).clone() }
     }
 }
 

@@ -8,8 +8,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// quad-ffi's own folder (a checkout's or the unpacked package's: the test needs nothing else).
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// The C compiler, if one runs.
@@ -44,6 +45,24 @@ fn compile(cc: &str, source: &Path, std: &str, name: &str) -> PathBuf {
     out
 }
 
+/// The supported standards (quad-ffi/README.md, "C and C++"): the header compiles warning-free
+/// under `-Wpedantic` in each. C89 needs a compiler that ships `<stdint.h>` (gcc and clang do).
+#[test]
+fn header_compiles_in_every_supported_standard() {
+    let Some(cc) = cc() else { return };
+    for std in ["c89", "c99", "c11", "c++98", "c++11"] {
+        let status = Command::new(&cc)
+            .args(if std.starts_with("c++") { &["-x", "c++"][..] } else { &[][..] })
+            .arg(format!("-std={std}"))
+            .args(["-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only", "-I"])
+            .arg(root().join("include"))
+            .arg(root().join("tests/c/standards.c"))
+            .status()
+            .expect("run the C compiler");
+        assert!(status.success(), "quad.h does not compile as {std}");
+    }
+}
+
 #[test]
 fn c_struct_layouts_equal_rust() {
     use core::mem::{align_of, offset_of, size_of};
@@ -51,7 +70,7 @@ fn c_struct_layouts_equal_rust() {
     let Some(cc) = cc() else { return };
     let exe = compile(
         &cc,
-        &root().join("quad-ffi/tests/c/layout.c"),
+        &root().join("tests/c/layout.c"),
         "c11",
         "layout",
     );

@@ -4,8 +4,8 @@
 # feature (#![no_std], no unwinding: the root Cargo.toml's `firmware` profile), the staticlib
 # alone, math from libm. Why these targets: quad-ffi/README.md, "The drones".
 #
-#   ardrone1  AR.Drone 1 (ARM926EJ-S, ARMv5TE, no FPU): armv5te-unknown-linux-gnueabi, ARM mode,
-#             soft float; core built from source by nightly cargo (-Zbuild-std=core, rust-src),
+#   ardrone1  AR.Drone 1 (ARM926EJ-S, ARMv5TE, no FPU): armv5te-unknown-linux-gnueabi, Thumb
+#             code (denser than ARM code; it interworks with the driver's ARM code), soft float; core built from source by nightly cargo (-Zbuild-std=core, rust-src),
 #             since rustup has no standard library for this target here. Links into the
 #             driver's `arm-linux-gnueabi-g++ -march=armv5te` build.
 #   ardrone2  AR.Drone 2 driver (Cortex-A8): armv7-unknown-linux-gnueabi with the VFPv3 unit
@@ -37,7 +37,7 @@ ardrone1)
     target=armv5te-unknown-linux-gnueabi
     cargo=(cargo +nightly)
     build_std=(-Zbuild-std=core)
-    flags="-C force-unwind-tables=no"
+    flags="-C target-feature=+thumb-mode -C force-unwind-tables=no"
     ;;
 ardrone2)
     target=armv7-unknown-linux-gnueabi

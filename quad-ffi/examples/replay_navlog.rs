@@ -8,7 +8,9 @@
 //! ```
 //!
 //! Mode and PWM counts must be equal and the 0..1 fractions equal bit for bit (the C program
-//! prints them with `%.9g`, which round-trips a float). The status is compared by class
+//! prints them with `%.9g`, which round-trips a float) to `quad_ffi::fraction_of_pwm` of the
+//! Rust PWM counts (the C output's fraction is the count's, so that the driver's `m * 511`
+//! truncation sends exactly the count). The status is compared by class
 //! (applied below 16, rejected from 16) and exactly where the log provokes one (a dropped fix,
 //! a bad dt, a NaN sample). Build it in the same cargo invocation as the library the C program
 //! links (`cargo build --release -p quad-ffi --lib --example replay_navlog`), so that both use
@@ -102,7 +104,9 @@ fn reference(log: &str) -> Result<Vec<(Line, bool)>, String> {
                 status,
                 mode: mode_code(out.mode),
                 pwm: out.motor_pwm,
-                motor_bits: out.motor_fraction.map(f32::to_bits),
+                motor_bits: out
+                    .motor_pwm
+                    .map(|p| quad_ffi::fraction_of_pwm(p).to_bits()),
             },
             exact,
         ));

@@ -38,9 +38,13 @@ fn sample(i: u32) -> QuadSample {
     QuadSample {
         dt_s: 0.005,
         az_g: 1.0,
-        gx_rad_s: if i % 2 == 0 { 0.001 } else { -0.001 },
-        h_cm: if i < 300 { 30.0 + 0.15 * i as f32 } else { 75.0 },
-        h_meas: i32::from(i % 8 == 0),
+        gx_rad_s: if i.is_multiple_of(2) { 0.001 } else { -0.001 },
+        h_cm: if i < 300 {
+            30.0 + 0.15 * i as f32
+        } else {
+            75.0
+        },
+        h_meas: i32::from(i.is_multiple_of(8)),
         ..QuadSample::default()
     }
 }
@@ -72,7 +76,7 @@ fn bench(c: &mut Criterion) {
                 dt_s: 0.005,
                 az_m_s2: QUAD_G_M_S2,
                 h_m: 0.75,
-                h_meas: i32::from(i % 8 == 0),
+                h_meas: i32::from(i.is_multiple_of(8)),
                 ..QuadSampleSi::default()
             };
             // SAFETY: live controller, valid pointers.
@@ -87,9 +91,8 @@ criterion_group!(benches, bench);
 
 /// Criterion's mean estimate of a benchmark, in ns, from its `estimates.json`.
 fn mean_ns(name: &str) -> Option<f64> {
-    let dir = std::env::var("CARGO_TARGET_DIR").unwrap_or_else(|_| {
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../target").to_owned()
-    });
+    let dir = std::env::var("CARGO_TARGET_DIR")
+        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../target").to_owned());
     let text =
         std::fs::read_to_string(format!("{dir}/criterion/{name}/new/estimates.json")).ok()?;
     let mean = &text[text.find("\"mean\"")?..];
@@ -105,12 +108,18 @@ fn main() {
         let mut body = String::from("| function | mean time per call |\n|---|---|\n");
         for name in ["quad_controller_step", "quad_controller_step_si"] {
             if let Some(ns) = mean_ns(name) {
-                body.push_str(&format!("| `{name}` (hover, desktop build) | {ns:.1} ns |\n"));
+                body.push_str(&format!(
+                    "| `{name}` (hover, desktop build) | {ns:.1} ns |\n"
+                ));
             }
         }
         let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../benches/results.py");
         let child = Command::new("python3")
-            .args([script, "ffi-step", "QUAD_WRITE_RESULTS=1 cargo bench -p quad-ffi --bench step"])
+            .args([
+                script,
+                "ffi-step",
+                "QUAD_WRITE_RESULTS=1 cargo bench -p quad-ffi --bench step",
+            ])
             .stdin(Stdio::piped())
             .spawn();
         if let Ok(mut child) = child {

@@ -64,8 +64,17 @@ impl Rng {
     fn f64(&mut self) -> f64 {
         match self.below(4) {
             0 => f64::from_bits(self.u64()),
-            1 => [0.0, -0.0, f64::NAN, f64::INFINITY, 1e300, 5.0, 1e-4, 0.1, 0.100_000_1]
-                [self.below(9) as usize],
+            1 => [
+                0.0,
+                -0.0,
+                f64::NAN,
+                f64::INFINITY,
+                1e300,
+                5.0,
+                1e-4,
+                0.1,
+                0.100_000_1,
+            ][self.below(9) as usize],
             _ => 0.005 + 0.002 * ((self.below(2001) as f64) / 1000.0 - 1.0),
         }
     }
@@ -117,7 +126,9 @@ fn check(out: &QuadOutput) -> Result<(), String> {
             return Err(format!("motor {m} / pwm {p}"));
         }
         if (f64::from(*m) * 511.0) as u16 != p {
-            return Err(format!("motor {m} * 511 in double does not truncate to {p}"));
+            return Err(format!(
+                "motor {m} * 511 in double does not truncate to {p}"
+            ));
         }
     }
     let e = &out.estimate;
@@ -142,7 +153,11 @@ fn check(out: &QuadOutput) -> Result<(), String> {
     if finite.iter().any(|v| !v.is_finite()) || e.fix_age_s.is_nan() || e.fix_age_s < 0.0 {
         return Err(format!("non-finite output {out:?}"));
     }
-    if out.motor_speed_rad_s.iter().any(|w| !w.is_finite() || *w < 0.0) {
+    if out
+        .motor_speed_rad_s
+        .iter()
+        .any(|w| !w.is_finite() || *w < 0.0)
+    {
         return Err(format!("motor speed {:?}", out.motor_speed_rad_s));
     }
     Ok(())
@@ -161,14 +176,19 @@ fn recovers(ctl: *mut QuadController, fix_too: bool) -> Result<(), String> {
         height_cm: 80.0,
         ..QuadSetpoint::default()
     };
-    let fix = QuadPositionFix { x_m: 0.5, y_m: -0.5 };
+    let fix = QuadPositionFix {
+        x_m: 0.5,
+        y_m: -0.5,
+    };
     let mut out = QuadOutput::default();
     for with_fix in [false, true].into_iter().take(1 + usize::from(fix_too)) {
         let f: *const QuadPositionFix = if with_fix { &fix } else { core::ptr::null() };
         // SAFETY: live controller, valid pointers.
         let status = unsafe { quad_controller_step(ctl, &s, &sp, f, &mut out) };
         if !status.is_applied() {
-            return Err(format!("a valid sample (fix: {with_fix}) was refused: {status:?}"));
+            return Err(format!(
+                "a valid sample (fix: {with_fix}) was refused: {status:?}"
+            ));
         }
         check(&out)?;
     }
@@ -177,7 +197,10 @@ fn recovers(ctl: *mut QuadController, fix_too: bool) -> Result<(), String> {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    let calls: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(10_000_000);
+    let calls: u64 = args
+        .get(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(10_000_000);
     let seed: u64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(1);
     let fix_too = !args.iter().any(|a| a == "--no-fix-recovery");
     let mut r = Rng(seed);
@@ -213,7 +236,11 @@ fn main() -> ExitCode {
             x_m: r.f32(0.0, 3.0),
             y_m: r.f32(0.0, 3.0),
         };
-        let fix_ptr: *const QuadPositionFix = if r.below(4) == 0 { &fix } else { core::ptr::null() };
+        let fix_ptr: *const QuadPositionFix = if r.below(4) == 0 {
+            &fix
+        } else {
+            core::ptr::null()
+        };
         let mut out = QuadOutput::default();
         let status = match r.below(100) {
             0 => {
@@ -245,8 +272,16 @@ fn main() -> ExitCode {
                     x_target_m: r.f32(0.0, 2.0),
                     y_target_m: r.f32(0.0, 2.0),
                 };
-                let sp_ptr: *const QuadSetpoint = if null && r.below(2) == 0 { core::ptr::null() } else { &sp };
-                let s_ptr: *const QuadSample = if null && sp_ptr == &sp as *const _ { core::ptr::null() } else { &s };
+                let sp_ptr: *const QuadSetpoint = if null && r.below(2) == 0 {
+                    core::ptr::null()
+                } else {
+                    &sp
+                };
+                let s_ptr: *const QuadSample = if null && core::ptr::eq(sp_ptr, &sp) {
+                    core::ptr::null()
+                } else {
+                    &s
+                };
                 // SAFETY: live controller; each pointer valid or NULL.
                 unsafe { quad_controller_step(ctl, s_ptr, sp_ptr, fix_ptr, &mut out) }
             }

@@ -1,6 +1,8 @@
 //! The exported step, in both unit forms, through one body.
 
-use quad_control::{FlightController, FlightError, FlightOutput, ImuSample, PositionFix, SetPoints};
+use quad_control::{
+    FlightController, FlightError, FlightOutput, ImuSample, PositionFix, SetPoints,
+};
 
 use crate::controller::QuadController;
 use crate::status::QuadStatus;
@@ -66,7 +68,15 @@ pub(crate) struct Command {
 }
 
 impl Command {
-    fn new(height_m: f32, roll_rad: f32, pitch_rad: f32, yaw_rad: f32, hold: i32, x: f32, y: f32) -> Self {
+    fn new(
+        height_m: f32,
+        roll_rad: f32,
+        pitch_rad: f32,
+        yaw_rad: f32,
+        hold: i32,
+        x: f32,
+        y: f32,
+    ) -> Self {
         Self {
             setpoints: SetPoints {
                 height_m,
@@ -83,14 +93,30 @@ impl Command {
 impl From<QuadSetpoint> for Command {
     fn from(s: QuadSetpoint) -> Self {
         let h = s.height_cm / 100.0;
-        Self::new(h, s.roll_rad, s.pitch_rad, s.yaw_rad, s.position_hold, s.x_target_m, s.y_target_m)
+        Self::new(
+            h,
+            s.roll_rad,
+            s.pitch_rad,
+            s.yaw_rad,
+            s.position_hold,
+            s.x_target_m,
+            s.y_target_m,
+        )
     }
 }
 
 impl From<QuadSetpointSi> for Command {
     fn from(s: QuadSetpointSi) -> Self {
         let h = s.height_m;
-        Self::new(h, s.roll_rad, s.pitch_rad, s.yaw_rad, s.position_hold, s.x_target_m, s.y_target_m)
+        Self::new(
+            h,
+            s.roll_rad,
+            s.pitch_rad,
+            s.yaw_rad,
+            s.position_hold,
+            s.x_target_m,
+            s.y_target_m,
+        )
     }
 }
 

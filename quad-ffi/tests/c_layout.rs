@@ -52,9 +52,20 @@ fn header_compiles_in_every_supported_standard() {
     let Some(cc) = cc() else { return };
     for std in ["c89", "c99", "c11", "c++98", "c++11"] {
         let status = Command::new(&cc)
-            .args(if std.starts_with("c++") { &["-x", "c++"][..] } else { &[][..] })
+            .args(if std.starts_with("c++") {
+                &["-x", "c++"][..]
+            } else {
+                &[][..]
+            })
             .arg(format!("-std={std}"))
-            .args(["-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only", "-I"])
+            .args([
+                "-Wall",
+                "-Wextra",
+                "-Wpedantic",
+                "-Werror",
+                "-fsyntax-only",
+                "-I",
+            ])
             .arg(root().join("include"))
             .arg(root().join("tests/c/standards.c"))
             .status()
@@ -68,12 +79,7 @@ fn c_struct_layouts_equal_rust() {
     use core::mem::{align_of, offset_of, size_of};
     use quad_ffi::*;
     let Some(cc) = cc() else { return };
-    let exe = compile(
-        &cc,
-        &root().join("tests/c/layout.c"),
-        "c11",
-        "layout",
-    );
+    let exe = compile(&cc, &root().join("tests/c/layout.c"), "c11", "layout");
     let output = Command::new(&exe).output().expect("run layout");
     let _ = std::fs::remove_file(&exe);
     assert!(output.status.success());

@@ -120,7 +120,11 @@ fn header_has_cpp_guards_and_include_guard() {
     assert!(header.contains("#ifdef __cplusplus\nextern \"C\" {"));
     assert!(header.contains("}  /* extern \"C\" */"));
     // C89: no line comment, no comma before an enum's closing brace.
-    assert!(!header.lines().any(|l| l.trim_start().starts_with("//") || l.contains(" // ")));
+    assert!(
+        !header
+            .lines()
+            .any(|l| l.trim_start().starts_with("//") || l.contains(" // "))
+    );
     assert!(!header.contains(",\n} "));
     // Every exported symbol carries the prefix.
     // (declarations start in column 0; comments, macros and continuation lines do not)

@@ -88,6 +88,21 @@ echo "rustc:  $native"
 echo "README: $readme"
 [[ "$native" == "${readme% }" ]] || die "the README's link line is not rustc's"
 
+step "package: quad-ffi's package holds its header, and its header test passes unpacked"
+cargo package --locked -p quad-ffi --list --allow-dirty | grep -qx 'include/quad.h' \
+    || die "quad-ffi's package does not list include/quad.h"
+# --no-verify: verifying builds the package against crates.io, where quad-control (a path
+# dependency of the workspace, not yet published) is not; the unpacked package is tested below
+# with the family crates patched in from this checkout instead.
+cargo package --locked -p quad-ffi --no-verify --allow-dirty >/dev/null
+pkg=$HOST_TARGET_DIR/package/quad-ffi-$(sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -n 1)
+rm -rf "$pkg" && tar -xzf "$pkg.crate" -C "$HOST_TARGET_DIR/package"
+patches=()
+for c in quad-dynamics quad-estimators quad-control; do
+    patches+=(--config "patch.crates-io.$c.path=\"$ROOT/$c\"")
+done
+(cd "$pkg" && cargo test -q "${patches[@]}" --test header --test c_layout)
+
 step "host: release staticlib and the C examples (C99 and C++)"
 # The library and the Rust replay of the log in one invocation: the same float functions.
 cargo build --locked --release -p quad-ffi --lib --example replay_navlog

@@ -163,10 +163,16 @@ fn check(out: &QuadOutput) -> Result<(), String> {
     Ok(())
 }
 
-/// A valid sample (level, fresh sonar, a fix) must be accepted whatever came before.
-fn recovers(ctl: *mut QuadController, fix_too: bool) -> Result<(), String> {
+/// A valid sample for the controller's configuration `c` (level, fresh sonar, a fix, a `dt_s`
+/// the configuration accepts) must be accepted whatever came before.
+fn recovers(ctl: *mut QuadController, c: &QuadConfig, fix_too: bool) -> Result<(), String> {
+    let dt = if (c.dt_min_s..=c.dt_max_s).contains(&c.nominal_dt_s) {
+        c.nominal_dt_s
+    } else {
+        0.5 * (c.dt_min_s + c.dt_max_s)
+    };
     let s = QuadSample {
-        dt_s: 0.005,
+        dt_s: f64::from(dt),
         az_g: 1.0,
         h_cm: 50.0,
         h_meas: 1,
@@ -206,6 +212,7 @@ fn main() -> ExitCode {
     let mut r = Rng(seed);
     let mut seen = [0u64; 32];
     let mut ctl: *mut QuadController = core::ptr::null_mut();
+    let mut current = QuadConfig::thesis();
     let start = Instant::now();
     let fail = |i: u64, why: String| {
         eprintln!("stress: call {i} (seed {seed}): {why}");
@@ -226,7 +233,8 @@ fn main() -> ExitCode {
                 }
                 continue;
             }
-            if let Err(e) = recovers(ctl, fix_too) {
+            current = c;
+            if let Err(e) = recovers(ctl, &current, fix_too) {
                 return fail(i, format!("fresh controller: {e}"));
             }
             continue;
@@ -319,7 +327,7 @@ fn main() -> ExitCode {
             return fail(i, e);
         }
         if i % 64 == 0
-            && let Err(e) = recovers(ctl, fix_too)
+            && let Err(e) = recovers(ctl, &current, fix_too)
         {
             return fail(i, e);
         }

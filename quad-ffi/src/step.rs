@@ -306,3 +306,49 @@ pub unsafe extern "C" fn quad_controller_step_si(
     // SAFETY: forwarded contract.
     unsafe { step(controller, sample, setpoint, fix, out) }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::QuadConfig;
+    use crate::controller::quad_controller_reset;
+
+    /// A poisoned controller (what a caught panic leaves) refuses every step with
+    /// `QUAD_STATUS_INTERNAL` and motors off, also with NULL inputs, until a reset.
+    #[test]
+    fn poisoned_controller_refuses_steps_until_reset() {
+        let mut c = QuadController::new(&QuadConfig::thesis()).expect("valid");
+        let s = QuadSample {
+            dt_s: 0.005,
+            az_g: 1.0,
+            h_cm: 30.0,
+            h_meas: 1,
+            ..QuadSample::default()
+        };
+        let sp = QuadSetpoint {
+            height_cm: 80.0,
+            ..QuadSetpoint::default()
+        };
+        let mut out = QuadOutput::default();
+        // SAFETY: a live controller and valid pointers, here and below.
+        let status = unsafe { quad_controller_step(&mut c, &s, &sp, core::ptr::null(), &mut out) };
+        assert_eq!(status, QuadStatus::Ok);
+        assert!(out.pwm.iter().all(|&p| p > 0));
+        c.poisoned = true;
+        for _ in 0..3 {
+            let status =
+                unsafe { quad_controller_step(&mut c, &s, &sp, core::ptr::null(), &mut out) };
+            assert_eq!(status, QuadStatus::Internal);
+            assert_eq!(out, QuadOutput::OFF);
+            let status = unsafe {
+                quad_controller_step(&mut c, core::ptr::null(), &sp, core::ptr::null(), &mut out)
+            };
+            assert_eq!(status, QuadStatus::Internal);
+        }
+        assert!(c.is_poisoned());
+        assert_eq!(unsafe { quad_controller_reset(&mut c) }, QuadStatus::Ok);
+        assert!(!c.is_poisoned());
+        let status = unsafe { quad_controller_step(&mut c, &s, &sp, core::ptr::null(), &mut out) };
+        assert_eq!(status, QuadStatus::Ok);
+    }
+}

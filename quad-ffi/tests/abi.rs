@@ -879,3 +879,151 @@ fn struct_layouts_are_stable() {
         (116, 4)
     );
 }
+
+/// Issue 13, defect 4: a NULL sample or set point is a rejected sample like any other: the
+/// held command, counted toward the failsafe, which then takes over (the documented rule of
+/// `QUAD_STATUS_NULL_POINTER` for the step).
+#[test]
+fn null_sample_counts_toward_the_failsafe() {
+    let config = QuadConfig::default();
+    let h = Handle::flying();
+    let (_, before) = h.step(&level(), &fly(), None);
+    let mut out = QuadOutput::default();
+    for i in 1..=config.failsafe_after_rejected {
+        // SAFETY: live controller; NULL sample is allowed.
+        let status = unsafe { quad_controller_step(h.0, null(), &fly(), null(), &mut out) };
+        assert_eq!(status, QuadStatus::NullPointer);
+        assert_eq!(out.rejected_in_row, i);
+        if i < config.failsafe_after_rejected {
+            assert_eq!(out.pwm, before.pwm, "held command at rejection {i}");
+        }
+    }
+    assert_eq!(out.mode, QuadMode::Failsafe);
+}
+
+/// The driver's threaded wrapper sends `(int)(m * 511)`: for every count, the fraction the
+/// output gives truncates back to exactly that count, whether the product is a float or a
+/// double, and it is within one float step of `count / 511`.
+#[test]
+fn motor_fraction_truncates_to_the_pwm_count() {
+    let mut moved = 0;
+    for p in 0..=QUAD_PWM_MAX {
+        let m = fraction_of_pwm(p);
+        assert!((0.0..=1.0).contains(&m), "{p}: {m}");
+        assert_eq!((m * 511.0) as u16, p, "float product of {p}");
+        assert_eq!((f64::from(m) * 511.0) as u16, p, "double product of {p}");
+        assert_eq!((m * 511.0).round() as u16, p, "rounded product of {p}");
+        let nearest = f32::from(p) / 511.0;
+        assert!(
+            m.to_bits() - nearest.to_bits() <= 1,
+            "{p}: {m} vs {nearest}"
+        );
+        moved += usize::from(m != nearest);
+    }
+    // The nearest float lies below count / 511 for many counts: the adjustment is needed.
+    assert!(moved > 100, "only {moved} counts needed the step up");
+    // And the step output uses it.
+    let h = Handle::flying();
+    let (_, out) = h.step(&level(), &fly(), None);
+    for (m, p) in out.motor.iter().zip(out.pwm) {
+        assert_eq!(m.to_bits(), fraction_of_pwm(p).to_bits());
+    }
+}
+
+/// Caller storage: `quad_controller_init` with enough aligned bytes behaves as `new`; too
+/// small, misaligned or NULL storage is refused without writing; `free` on it does nothing.
+#[test]
+fn controller_in_caller_storage() {
+    let size = quad_controller_size();
+    let align = quad_controller_align();
+    assert!(align.is_power_of_two() && align <= 8);
+    assert_eq!(size, core::mem::size_of::<QuadController>());
+    // u64 words: aligned to 8 on every target.
+    let mut storage = vec![0u64; size / 8 + 2];
+    let config = QuadConfig::default();
+    let base = storage.as_mut_ptr().cast::<core::ffi::c_void>();
+    let mut ctl = 0x10 as *mut QuadController;
+    // SAFETY: valid pointers; the sizes are what is passed.
+    unsafe {
+        assert_eq!(
+            quad_controller_init(base, size - 1, &config, &mut ctl),
+            QuadStatus::InvalidStorage
+        );
+        assert!(ctl.is_null());
+        if align > 1 {
+            let odd = base.cast::<u8>().add(1).cast();
+            assert_eq!(
+                quad_controller_init(odd, size, &config, &mut ctl),
+                QuadStatus::InvalidStorage
+            );
+        }
+        assert_eq!(
+            quad_controller_init(null_mut(), size, &config, &mut ctl),
+            QuadStatus::NullPointer
+        );
+        assert_eq!(
+            quad_controller_init(base, size, null(), &mut ctl),
+            QuadStatus::NullPointer
+        );
+        assert_eq!(
+            quad_controller_init(base, size, &config, null_mut()),
+            QuadStatus::NullPointer
+        );
+        assert!(
+            storage.iter().all(|&w| w == 0),
+            "refused calls wrote the storage"
+        );
+        let mut bad = config;
+        bad.dt_min_s = f32::NAN;
+        assert_eq!(
+            quad_controller_init(base, size, &bad, &mut ctl),
+            QuadStatus::InvalidConfig
+        );
+        assert_eq!(
+            quad_controller_init(base, size, &config, &mut ctl),
+            QuadStatus::Ok
+        );
+        assert_eq!(ctl.cast(), base);
+        // The same steps as a heap controller.
+        let heap = Handle::new();
+        let mut a = QuadOutput::default();
+        for _ in 0..100 {
+            let (sa, b) = heap.step(&level(), &fly(), None);
+            let st = quad_controller_step(ctl, &level(), &fly(), null(), &mut a);
+            assert_eq!((st, a), (sa, b));
+        }
+        // Not the allocator's: free must leave it alone (a free() of it would crash here).
+        quad_controller_free(ctl);
+    }
+    drop(storage);
+}
+
+/// The integrator bands and error limits that `quad_pid_gains`' doc states are the
+/// FlightController's.
+#[test]
+fn documented_integrator_bands_are_the_flight_controllers() {
+    let f = FlightConfig::ardrone();
+    let l = &f.local;
+    assert_eq!((l.height.integral_band, l.height.error_limit), (0.05, 1.0));
+    assert_eq!((l.roll.integral_band, l.roll.error_limit), (0.03, 0.6));
+    assert_eq!((l.pitch.integral_band, l.pitch.error_limit), (0.03, 0.6));
+    assert_eq!((l.yaw.integral_band, l.yaw.error_limit), (0.05, 0.6));
+    assert_eq!(
+        (f.global.x.integral_band, f.global.x.error_limit),
+        (0.1, 2.0)
+    );
+    assert_eq!(
+        (f.global.y.integral_band, f.global.y.error_limit),
+        (0.1, 2.0)
+    );
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/include/quad.h"))
+        .expect("header");
+    for row in [
+        "| height | 0.05 m | 1 m |",
+        "| roll, pitch | 0.03 rad | 0.6 rad |",
+        "| yaw | 0.05 rad | 0.6 rad |",
+        "| x, y (position hold) | 0.1 m | 2 m |",
+    ] {
+        assert!(doc.contains(row), "header lacks {row}");
+    }
+}

@@ -89,14 +89,15 @@ echo "README: $readme"
 [[ "$native" == "${readme% }" ]] || die "the README's link line is not rustc's"
 
 step "package: quad-ffi's package holds its header, and its header test passes unpacked"
-cargo package --locked -p quad-ffi --list --allow-dirty | grep -qx 'include/quad.h' \
+# --exclude-lockfile and --no-verify: a package's lockfile and its verification build resolve
+# quad-control from crates.io, where it is not published yet; the unpacked package is tested
+# below with the workspace's lockfile and the family crates patched in from this checkout.
+cargo package --locked -p quad-ffi --list --allow-dirty --exclude-lockfile | grep -qx 'include/quad.h' \
     || die "quad-ffi's package does not list include/quad.h"
-# --no-verify: verifying builds the package against crates.io, where quad-control (a path
-# dependency of the workspace, not yet published) is not; the unpacked package is tested below
-# with the family crates patched in from this checkout instead.
-cargo package --locked -p quad-ffi --no-verify --allow-dirty >/dev/null
+cargo package --locked -p quad-ffi --no-verify --allow-dirty --exclude-lockfile >/dev/null
 pkg=$HOST_TARGET_DIR/package/quad-ffi-$(sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -n 1)
 rm -rf "$pkg" && tar -xzf "$pkg.crate" -C "$HOST_TARGET_DIR/package"
+cp Cargo.lock "$pkg/Cargo.lock"
 patches=()
 for c in quad-dynamics quad-estimators quad-control; do
     patches+=(--config "patch.crates-io.$c.path=\"$ROOT/$c\"")
@@ -129,7 +130,10 @@ cmp "$BUILD/host-san/driver_loop_san.out" "$BUILD/host/driver_loop.out" \
 step "host: seeded stress run of the C ABI ($STRESS_CALLS calls, release)"
 # --no-fix-recovery: a valid position fix is not yet always accepted after an absurd one (issue
 # 13, defect 1, fixed in quad-control/quad-estimators); drop the flag once that fix is merged.
-cargo run --locked --release -q -p quad-ffi --example stress -- "$STRESS_CALLS" 1 --no-fix-recovery
+stress_out=$(cargo run --locked --release -q -p quad-ffi --example stress -- "$STRESS_CALLS" 1 --no-fix-recovery) \
+    || { echo "$stress_out"; die "the stress run failed"; }
+echo "$stress_out"
+stress_line=$(sed -n 's/^stress: [0-9]* C-ABI calls, //p' <<<"$stress_out")
 
 # The drones: the target, the qemu CPU and sysroot, and the compiler flags the driver is built
 # with (quad-ffi/README.md, "The drones").
@@ -140,6 +144,7 @@ declare -A CPU=([ardrone1]=arm926 [ardrone2]=cortex-a8 [armhf]=cortex-a8)
 declare -A CFL=([ardrone1]="-O2 -march=armv5te" [ardrone2]="$A2_FLAGS" [armhf]="-O2 -mthumb")
 # The AR.Drone 1 driver compiles every file as C++; the AR.Drone 2 one as C99.
 declare -A FORM=([ardrone1]=cxx [ardrone2]=all [armhf]=all)
+declare -A LANG=([ardrone1]=C++ [ardrone2]=C99 [armhf]=C99)
 declare -A SUFFIX=([ardrone1]=_cxx [ardrone2]= [armhf]=)
 results=$BUILD/drone-results.md
 printf '| drone | target | built as | text the library adds | instructions per step |\n|---|---|---|---|---|\n' >"$results"
@@ -157,7 +162,7 @@ for drone in ardrone1 ardrone2 armhf; do
     # compiler's helpers themselves, linked only where needed).
     undefined=$("$pre-nm" -A "$lib" 2>/dev/null | awk '$1 ~ /:quad_ffi-/ && $(NF-1) == "U" { print $NF }' | sort -u)
     echo "$undefined" | tr '\n' ' '; echo
-    bad=$(grep -v -E '^(memcpy|memmove|memset|memcmp|malloc|free|__aeabi_[a-z0-9_]+|__(u?div|u?mod)[sd]i3|__[a-z]+[sd]f[23]|__gnu_[a-z0-9_]+)$' <<<"$undefined" || true)
+    bad=$(grep -v -E '^(memcpy|memmove|memset|memcmp|malloc|free|__aeabi_[a-z0-9_]+|__(u?div|u?mod)[sd]i3|__(clz|ctz|popcount)[sd]i2|__[a-z]+[sd]f[23]|__gnu_[a-z0-9_]+)$' <<<"$undefined" || true)
     [[ -z $bad ]] || die "$drone: the library needs symbols beyond mem*, malloc/free and compiler helpers: $bad"
     if "$pre-nm" "$lib" 2>/dev/null | grep -q '@GLIBC'; then die "$drone: glibc-versioned symbol"; fi
     if grep -q quad_ffi_panic_is_reachable <<<"$undefined"; then die "$drone: a panic is reachable"; fi
@@ -192,7 +197,7 @@ for drone in ardrone1 ardrone2 armhf; do
         "$drone" "$added" "$(awk -v a="$added" 'BEGIN { print a / 1024 }')" $((limit / 1024)) "$drone" "$per_step"
     printf '| %s | %s | %s | %d bytes | %d |\n' "$drone" \
         "${TARGET[$drone]}" \
-        "${FORM[$drone]/all/C99} ${CFL[$drone]}" "$added" "$per_step" >>"$results"
+        "${LANG[$drone]} ${CFL[$drone]}" "$added" "$per_step" >>"$results"
     ((added < limit)) || die "$drone: the library adds $added bytes of text (limit $limit)"
 done
 cat "$results"
@@ -204,6 +209,20 @@ if [[ ${FFI_WRITE_RESULTS:-0} == 1 ]]; then
         echo "(\`-Wl,--gc-sections\`). Instructions: \`examples/c/step_count.c\` in a steady hover"
         echo "(high-pass attitude filter, low-pass position filter, no fix), counted under qemu-arm"
         echo "with \`-singlestep -d exec,nochain\` as (run of 400 steps - run of 200) / 200."
+        echo
+        # The AR.Drone 1's share of its 5 ms sample period at 468 MHz. Cycles per instruction
+        # assumed 2: the ARM926EJ-S issues one instruction per cycle at best, but a taken
+        # branch costs 3 cycles (no branch prediction), a load used by the next instruction
+        # 1 more, and the soft-float helpers that most of the step's instructions belong to are
+        # short, branchy routines; the caches are small and the driver's other work evicts the
+        # step between samples, so each step also pays misses to SDRAM. Bounds: CPI 1.5 to 3.
+        n1=$(awk -F'|' '$2 ~ /ardrone1/ { gsub(/ /, "", $6); print $6 }' "$results")
+        awk -v n="$n1" 'BEGIN {
+            f = 468e6; p = 5e-3
+            printf "AR.Drone 1 (ARM926EJ-S, 468 MHz): %d instructions per step at an assumed 2 cycles per instruction (1.5 to 3) take %.0f us, %.1f %% of the 5 ms sample period (%.1f to %.1f %%).\n",
+                n, n * 2 / f * 1e6, 100 * n * 2 / f / p, 100 * n * 1.5 / f / p, 100 * n * 3 / f / p }'
+        echo
+        echo "Stress run of the C ABI (host, release): $STRESS_CALLS random-bit calls, $stress_line."
     } | python3 benches/results.py ffi-drones "FFI_WRITE_RESULTS=1 bash .ci/ffi.sh"
 fi
 

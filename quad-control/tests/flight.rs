@@ -1034,7 +1034,8 @@ fn clamped_set_points_are_reported() {
     for (p, clamped) in [
         (sp(1.0, 0.0, 0.0, false), false),
         (sp(0.0, 0.0, 0.0, false), false),
-        (sp(-1.0, 0.0, 0.0, false), false),
+        // A negative height is flown as 0 (motors off), as the C ABI has always reported it.
+        (sp(-1.0, 0.0, 0.0, false), true),
         (sp(config.height_max_m, lim, -lim, false), false),
         (sp(config.height_max_m + 0.1, 0.0, 0.0, false), true),
         (sp(config.height_min_m - 0.1, 0.0, 0.0, false), true),

@@ -74,9 +74,9 @@ impl PositionFix {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SetPoints {
     /// Height above ground, m. `<= 0` means motors off (as in the driver): from the ground the
-    /// motors stay off; in flight the controller lands first (controlled descent). Positive
-    /// values are clamped to `[height_min_m, height_max_m]` (reported as
-    /// [`FlightOutput::setpoint_clamped`]).
+    /// motors stay off; in flight the controller lands first (controlled descent). A negative
+    /// value is flown as 0, and positive values are clamped to `[height_min_m, height_max_m]`;
+    /// both are reported as [`FlightOutput::setpoint_clamped`].
     pub height_m: f32,
     /// Roll, rad (right side down +), clamped to `max_tilt_setpoint_rad`. Ignored while a
     /// position set point is flown.
@@ -160,8 +160,8 @@ pub struct FlightOutput {
     /// `true` if a position fix came with this sample but was refused (not finite, or beyond
     /// `MAX_POSITION_FIX_M`): no filter saw it, and the rest of the sample was used.
     pub fix_rejected: bool,
-    /// `true` if the user's height set point (positive, outside `[height_min_m, height_max_m]`)
-    /// or roll or pitch set point (beyond `max_tilt_setpoint_rad`, without a position set point)
+    /// `true` if the user's height set point (negative, flown as 0; or positive, outside
+    /// `[height_min_m, height_max_m]`) or roll or pitch set point (beyond `max_tilt_setpoint_rad`, without a position set point)
     /// was clamped in this step.
     pub setpoint_clamped: bool,
     /// Rejected samples in a row, up to and including this one (0 after an accepted sample).

@@ -114,13 +114,14 @@ impl Supervisor {
         })
     }
 
-    /// `true` if these (checked) set points are clamped: a positive height outside
-    /// `[height_min_m, height_max_m]`, or, without a position set point, a roll or pitch beyond
+    /// `true` if these (checked) set points are clamped: a negative height (flown as 0, motors
+    /// off), a positive height outside `[height_min_m, height_max_m]`, or, without a position set point, a roll or pitch beyond
     /// `max_tilt_setpoint_rad`.
     pub(super) fn clamps(&self, sp: &SetPoints) -> bool {
         let lim = self.max_tilt_setpoint_rad;
         let h = sp.height_m;
-        (h > 0.0 && (h < self.height_min_m || h > self.height_max_m))
+        h < 0.0
+            || (h > 0.0 && (h < self.height_min_m || h > self.height_max_m))
             || (sp.position_m.is_none() && (sp.roll_rad.abs() > lim || sp.pitch_rad.abs() > lim))
     }
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs headless Chromium (Debian's `chromium` package) for the replay browser tests
-# (tests/replay_browser.rs). Idempotent: does nothing when a chromium binary is already there.
+# (tests/it/replay_browser.rs). Idempotent: does nothing when a chromium binary is already there.
 # Called by .ci/run before the tests; runs as root on a Debian machine.
 set -euo pipefail
 

@@ -37,7 +37,7 @@ fn perfect_circle_radial_error_at_most_2_percent() {
 /// realistic one at 4.2 % and 4.7 % for these seeds (median 3.5 % over 1000 seeds). A
 /// "realistic" mode that fed the controller the true state would pass the 10 % bound and fails
 /// the lower bound of 1.5 %. (Ideal sensors through the FlightController's filters give 2.4 %:
-/// the filters' lag alone; the sensor models are checked in tests/sim_loop.rs.)
+/// the filters' lag alone; the sensor models are checked in tests/it/sim_loop.rs.)
 #[test]
 fn realistic_circle_radial_error_within_10_percent() {
     for (seed, yaw) in [(1, 0.0), (2, 45.0)] {

@@ -5,7 +5,7 @@
 //! otherwise; `QUAD_SIM_SEEDS=N` sets the count explicitly. The full count:
 //!
 //! ```text
-//! cargo test --release -p quad --test sim_monte_carlo
+//! cargo test --release -p quad --test it sim_monte_carlo::
 //! ```
 
 use quad::sim::monte_carlo_flights;

@@ -5,9 +5,13 @@
 //! cargo run --release --example thesis -- --scenario my_flight.json [--out DIR]
 //! ```
 //!
-//! Writes a CSV per run, an SVG per thesis figure and `summary.json` into `target/thesis/`
-//! (or `DIR`), and prints the summary table (claims that fail are marked FAIL; the exit status
-//! is 0 unless a run could not be set up or a file could not be written).
+//! Writes a CSV per run, an SVG per thesis figure, 3D replays (HTML, GIF) and `summary.json`
+//! into `thesis/` in Cargo's target directory (`target/thesis/`, or `$CARGO_TARGET_DIR/thesis/`
+//! when that is set; the folder is printed at the start) or into `DIR`, and prints the summary
+//! table. Each row has a status: `passed` or `FAILED` for a row checked against a claim of the
+//! thesis, `observation` for a figure the thesis does not bound (such as the realistic roll
+//! step's overshoot). The exit status is 0 unless a run could not be set up or a file could not
+//! be written. `--monte-carlo N` sets the seeds of the Monte Carlo batches (default 1000).
 //!
 //! With `--scenario FILE` it flies one scenario file instead (JSON, the format of
 //! `quad::sim::Scenario::to_json`; a missing or non-physical value is refused with the field's
@@ -22,7 +26,7 @@ use quad::sim::{local_step_metrics, mode_name, tracking_error};
 
 fn main() -> ExitCode {
     let mut options = ThesisOptions {
-        out_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/thesis"),
+        out_dir: target_dir().join("thesis"),
         ..ThesisOptions::default()
     };
     let mut scenario_file: Option<PathBuf> = None;
@@ -61,6 +65,7 @@ fn main() -> ExitCode {
     if let Some(file) = scenario_file {
         return fly_file(&file, &options.out_dir);
     }
+    println!("writing into {}", options.out_dir.display());
     let start = Instant::now();
     let summary = match run_all(&options, |stage| {
         println!("[{:6.1} s] {stage}", start.elapsed().as_secs_f64());
@@ -75,13 +80,28 @@ fn main() -> ExitCode {
     print!("{}", summary.to_table());
     println!();
     println!(
-        "{} rows, {} claims failed; CSVs, SVGs and summary.json in {} ({:.1} s)",
+        "{} rows, {} claims failed; CSVs, SVGs, replays and summary.json in {} ({:.1} s)",
         summary.rows.len(),
         summary.failures(),
         options.out_dir.display(),
         start.elapsed().as_secs_f64()
     );
     ExitCode::SUCCESS
+}
+
+/// Cargo's target directory: where this example's binary lies (`<target>/<profile>/examples/`),
+/// so that `CARGO_TARGET_DIR` and `build.target-dir` are honoured whichever way they were set;
+/// else `$CARGO_TARGET_DIR`, else `target/` of the source tree.
+fn target_dir() -> PathBuf {
+    let from_exe = std::env::current_exe().ok().and_then(|exe| {
+        let examples = exe.parent()?;
+        (examples.file_name()? == "examples")
+            .then(|| examples.parent()?.parent().map(PathBuf::from))
+            .flatten()
+    });
+    from_exe
+        .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from))
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"))
 }
 
 /// Fly one scenario file, write its CSV, print how it went.

@@ -919,22 +919,46 @@ fn monte_carlo_rows(name: &str, mc: &MonteCarlo) -> Vec<SummaryRow> {
         .with_claim(Claim::at_most(0.0)),
     ];
     for (metric, s) in &mc.stats {
+        let (metric, unit) = split_unit(metric);
         rows.push(SummaryRow::new(
             name,
             "monte_carlo",
             &format!("{metric}_median"),
             s.median,
-            "",
+            unit,
         ));
-        rows.push(SummaryRow::new(
+        let worst = SummaryRow::new(
             name,
             "monte_carlo",
             &format!("{metric}_worst"),
             s.worst,
-            "",
-        ));
+            unit,
+        );
+        // The thesis' bound on the circle (section 5.4) holds for every seed, so for the worst.
+        rows.push(if metric == "circle_rms_radial_error" {
+            worst.with_claim(Claim::at_most(10.0))
+        } else {
+            worst
+        });
     }
     rows
+}
+
+/// A Monte Carlo metric's name without its unit suffix, and the unit for the table's unit
+/// column (`circle_rms_radial_error_pct` -> `circle_rms_radial_error`, `%`).
+fn split_unit(metric: &str) -> (&str, &'static str) {
+    const UNITS: [(&str, &str); 4] = [
+        ("_pct", "%"),
+        ("_deg", "deg"),
+        ("_m", "m"),
+        ("_s", "s"),
+    ];
+    for (suffix, unit) in UNITS {
+        if let Some(base) = metric.strip_suffix(suffix) {
+            return (base, unit);
+        }
+    }
+    (metric, "")
 }
 
 /// Options of [`run_all`].
@@ -953,7 +977,7 @@ impl Default for ThesisOptions {
         Self {
             out_dir: PathBuf::from("target/thesis"),
             seed: 1,
-            monte_carlo_seeds: 100,
+            monte_carlo_seeds: 1000,
         }
     }
 }

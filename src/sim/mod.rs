@@ -64,4 +64,4 @@ pub use scenario::{
     CAMERA_CENTER_M, CAMERA_X_RANGE_M, CAMERA_Y_RANGE_M, GlobalFilter, HOVER_HEIGHT_M, LocalFilter,
     LocalStep, MetricsWindow, Reference, Scenario, Setpoint, Waypoint,
 };
-pub use summary::{Claim, Summary, SummaryRow};
+pub use summary::{Claim, Status, Summary, SummaryRow};

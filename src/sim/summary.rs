@@ -87,6 +87,41 @@ impl SummaryRow {
     pub fn passes(&self) -> Option<bool> {
         self.claim.map(|c| c.holds(self.value))
     }
+
+    /// Whether the row's claim passed or failed, or the row is an observation without a claim.
+    pub fn status(&self) -> Status {
+        match self.passes() {
+            Some(true) => Status::Passed,
+            Some(false) => Status::Failed,
+            None => Status::Observation,
+        }
+    }
+}
+
+/// What a [`SummaryRow`] says: its claim passed, its claim failed, or it has no claim and
+/// records an observation (a figure the thesis does not bound, such as the realistic roll
+/// step's overshoot), which can neither pass nor fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The value satisfies the row's claim.
+    Passed,
+    /// The value breaks the row's claim (or could not be computed).
+    Failed,
+    /// No claim: the value is recorded, not checked.
+    Observation,
+}
+
+impl Status {
+    /// The word of the printed table and of `summary.json`: `passed`, `failed`,
+    /// `observation`.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Passed => "passed",
+            Self::Failed => "failed",
+            Self::Observation => "observation",
+        }
+    }
 }
 
 /// The whole table.
@@ -100,7 +135,7 @@ pub struct Summary {
 struct JsonRow<'a> {
     #[serde(flatten)]
     row: &'a SummaryRow,
-    pass: Option<bool>,
+    status: Status,
 }
 
 impl Summary {
@@ -117,9 +152,19 @@ impl Summary {
             .count()
     }
 
-    /// The table as aligned text (one row per line, a header, claims and PASS/FAIL).
+    /// The table as aligned text: one row per line under a header, each with its claim and its
+    /// [`Status`] (`passed`, `FAILED` in capitals to stand out, or `observation` for a row
+    /// without a claim).
     pub fn to_table(&self) -> String {
-        let head = ["experiment", "mode", "metric", "value", "unit", "claim", ""];
+        let head = [
+            "experiment",
+            "mode",
+            "metric",
+            "value",
+            "unit",
+            "claim",
+            "status",
+        ];
         let cells: Vec<[String; 7]> = self
             .rows
             .iter()
@@ -133,10 +178,9 @@ impl Summary {
                     r.claim.map_or(String::new(), |c| {
                         format!("{} {}", if c.at_most { "<=" } else { ">=" }, c.bound)
                     }),
-                    match r.passes() {
-                        Some(true) => "PASS".to_owned(),
-                        Some(false) => "FAIL".to_owned(),
-                        None => String::new(),
+                    match r.status() {
+                        Status::Failed => "FAILED".to_owned(),
+                        status => status.as_str().to_owned(),
                     },
                 ]
             })
@@ -170,14 +214,15 @@ impl Summary {
     }
 
     /// The table as pretty JSON: `{"rows": [{experiment, mode, metric, value, unit, claim,
-    /// pass}, ...], "failures": n}`.
+    /// status}, ...], "failures": n}`, `status` one of `"passed"`, `"failed"` and
+    /// `"observation"` (no claim).
     pub fn to_json(&self) -> String {
         let rows: Vec<JsonRow<'_>> = self
             .rows
             .iter()
             .map(|row| JsonRow {
                 row,
-                pass: row.passes(),
+                status: row.status(),
             })
             .collect();
         serde_json::to_string_pretty(&serde_json::json!({
@@ -214,13 +259,22 @@ mod tests {
         s.push(
             SummaryRow::new("x", "perfect", "nan", f64::NAN, "s").with_claim(Claim::at_least(0.0)),
         );
+        s.push(SummaryRow::new("roll_step", "realistic", "overshoot", 60.0, "%"));
         assert_eq!(s.failures(), 2);
         let table = s.to_table();
-        assert!(table.contains("PASS") && table.contains("FAIL") && table.contains("n/a"));
+        let lines: Vec<&str> = table.lines().collect();
+        assert!(lines[0].ends_with("status"), "{table}");
+        assert!(lines[2].ends_with("passed"), "{table}");
+        assert!(lines[3].ends_with("FAILED"), "{table}");
+        assert!(lines[4].contains("n/a") && lines[4].ends_with("FAILED"), "{table}");
+        assert!(lines[5].ends_with("observation"), "{table}");
         let v: serde_json::Value = serde_json::from_str(&s.to_json()).unwrap();
         assert_eq!(v["failures"], 2);
         assert_eq!(v["rows"][0]["value"], 1.5);
-        assert_eq!(v["rows"][0]["pass"], true);
+        assert_eq!(v["rows"][0]["status"], "passed");
+        assert_eq!(v["rows"][1]["status"], "failed");
+        assert_eq!(v["rows"][3]["status"], "observation");
+        assert!(v["rows"][3]["claim"].is_null());
         assert!(v["rows"][2]["value"].is_null());
     }
 }

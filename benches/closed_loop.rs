@@ -8,7 +8,7 @@
 //! - `flight_controller/step`: one FlightController step on a realistic hover sample, ns.
 //!
 //! ```text
-//! cargo bench -p quad --bench closed_loop
+//! cargo bench -p quad --bench closed_loop   # or: bash benches/closed_loop.sh (into docs/results.md)
 //! ```
 
 use core::hint::black_box;

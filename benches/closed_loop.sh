@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Measures the closed loop's speed (benches/closed_loop.rs, criterion) and writes the figures
+# into docs/results.md, section `closed-loop` (benches/results.py). Takes a few minutes.
+#
+#     bash benches/closed_loop.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target=${CARGO_TARGET_DIR:-target}
+command="bash benches/closed_loop.sh"
+cargo bench --locked -p quad --bench closed_loop
+# Criterion's estimates (ns per iteration) -> the table; one element of the closed-loop group
+# is one simulated second, so simulated seconds per wall second = elements / time.
+python3 - "$target/criterion" <<'EOF' | python3 benches/results.py closed-loop "$command"
+import json, pathlib, sys
+
+root = pathlib.Path(sys.argv[1])
+
+
+def mean_ns(group, bench):
+    est = json.loads((root / group / bench / "new" / "estimates.json").read_text())
+    return est["mean"]["point_estimate"]
+
+
+def elements(group, bench):
+    b = json.loads((root / group / bench / "new" / "benchmark.json").read_text())
+    return b["throughput"]["Elements"]
+
+
+print("| what | figure |")
+print("|---|---|")
+for bench, what in [
+    ("realistic_hover_10s", "closed loop, realistic hover, 1 kHz plant, one thread"),
+    ("realistic_circle_20s", "closed loop, realistic circle lap, 1 kHz plant, one thread"),
+]:
+    ns = mean_ns("closed_loop", bench)
+    sim_s = elements("closed_loop", bench)
+    print(f"| {what} | {sim_s / (ns * 1e-9):.0f} simulated s per wall s ({sim_s} s in {ns / 1e6:.2f} ms) |")
+for bench, what in [
+    ("step", "`FlightController::step` in the simulator's configuration"),
+    ("step_with_fix", "`FlightController::step` when a camera fix arrives (global loop)"),
+]:
+    print(f"| {what} | {mean_ns('flight_controller', bench):.0f} ns |")
+EOF

@@ -7,10 +7,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 target=${CARGO_TARGET_DIR:-target}
 command="bash benches/closed_loop.sh"
+load_before=$(cut -d' ' -f1 /proc/loadavg)
 cargo bench --locked -p quad --bench closed_loop
+load_after=$(cut -d' ' -f1 /proc/loadavg)
 # Criterion's estimates (ns per iteration) -> the table; one element of the closed-loop group
 # is one simulated second, so simulated seconds per wall second = elements / time.
-python3 - "$target/criterion" <<'EOF' | python3 benches/results.py closed-loop "$command"
+python3 - "$target/criterion" "$load_before" "$load_after" <<'EOF' | python3 benches/results.py closed-loop "$command"
 import json, pathlib, sys
 
 root = pathlib.Path(sys.argv[1])
@@ -40,4 +42,5 @@ for bench, what in [
     ("step_with_fix", "`FlightController::step` when a camera fix arrives (global loop)"),
 ]:
     print(f"| {what} | {mean_ns('flight_controller', bench):.0f} ns |")
+print(f"| load average before, after (other work on the machine slows every figure) | {sys.argv[2]}, {sys.argv[3]} |")
 EOF

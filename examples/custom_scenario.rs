@@ -44,7 +44,13 @@ fn main() -> ExitCode {
     // A 0.8 m square around the centre of the camera's field, a corner every 5 s.
     let [cx, cy] = CAMERA_CENTER_M;
     let half = 0.4;
-    let corners = [(-half, -half), (half, -half), (half, half), (-half, half), (-half, -half)];
+    let corners = [
+        (-half, -half),
+        (half, -half),
+        (half, half),
+        (-half, half),
+        (-half, -half),
+    ];
     let points = corners
         .iter()
         .enumerate()
@@ -106,7 +112,9 @@ fn main() -> ExitCode {
         return ExitCode::FAILURE;
     }
     match tracking_error(&run) {
-        Ok(rms_m) => println!("RMS tracking error {rms_m:.3} m (the reference steps at each corner)"),
+        Ok(rms_m) => {
+            println!("RMS tracking error {rms_m:.3} m (the reference steps at each corner)")
+        }
         Err(e) => {
             eprintln!("no tracking error: {e}");
             return ExitCode::FAILURE;
@@ -118,7 +126,9 @@ fn main() -> ExitCode {
         unreachable!("built as waypoints above");
     };
     for (i, corner) in points.iter().enumerate() {
-        let leg_end_s = points.get(i + 1).map_or(scenario.duration_s, |next| next.at_s);
+        let leg_end_s = points
+            .get(i + 1)
+            .map_or(scenario.duration_s, |next| next.at_s);
         let Some(last) = run.samples.iter().take_while(|s| s.t_s < leg_end_s).last() else {
             continue;
         };

@@ -947,12 +947,7 @@ fn monte_carlo_rows(name: &str, mc: &MonteCarlo) -> Vec<SummaryRow> {
 /// A Monte Carlo metric's name without its unit suffix, and the unit for the table's unit
 /// column (`circle_rms_radial_error_pct` -> `circle_rms_radial_error`, `%`).
 fn split_unit(metric: &str) -> (&str, &'static str) {
-    const UNITS: [(&str, &str); 4] = [
-        ("_pct", "%"),
-        ("_deg", "deg"),
-        ("_m", "m"),
-        ("_s", "s"),
-    ];
+    const UNITS: [(&str, &str); 4] = [("_pct", "%"), ("_deg", "deg"), ("_m", "m"), ("_s", "s")];
     for (suffix, unit) in UNITS {
         if let Some(base) = metric.strip_suffix(suffix) {
             return (base, unit);

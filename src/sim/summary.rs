@@ -259,14 +259,23 @@ mod tests {
         s.push(
             SummaryRow::new("x", "perfect", "nan", f64::NAN, "s").with_claim(Claim::at_least(0.0)),
         );
-        s.push(SummaryRow::new("roll_step", "realistic", "overshoot", 60.0, "%"));
+        s.push(SummaryRow::new(
+            "roll_step",
+            "realistic",
+            "overshoot",
+            60.0,
+            "%",
+        ));
         assert_eq!(s.failures(), 2);
         let table = s.to_table();
         let lines: Vec<&str> = table.lines().collect();
         assert!(lines[0].ends_with("status"), "{table}");
         assert!(lines[2].ends_with("passed"), "{table}");
         assert!(lines[3].ends_with("FAILED"), "{table}");
-        assert!(lines[4].contains("n/a") && lines[4].ends_with("FAILED"), "{table}");
+        assert!(
+            lines[4].contains("n/a") && lines[4].ends_with("FAILED"),
+            "{table}"
+        );
         assert!(lines[5].ends_with("observation"), "{table}");
         let v: serde_json::Value = serde_json::from_str(&s.to_json()).unwrap();
         assert_eq!(v["failures"], 2);

@@ -8,14 +8,14 @@
 //! - `flight_controller/step`: one FlightController step on a realistic hover sample, ns.
 //!
 //! ```text
-//! cargo bench -p quad --bench closed_loop   # or: bash benches/closed_loop.sh (into docs/results.md)
+//! cargo bench -p quad-sim --bench closed_loop   # or: bash benches/closed_loop.sh (into docs/results.md)
 //! ```
 
 use core::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use quad::control::{FlightConfig, FlightController, ImuSample, PositionFix, SetPoints};
-use quad::sim::{GlobalFilter, Models, Scenario, SimConfig, simulate};
+use quad_sim::control::{FlightConfig, FlightController, ImuSample, PositionFix, SetPoints};
+use quad_sim::sim::{GlobalFilter, Models, Scenario, SimConfig, simulate};
 
 fn closed_loop(c: &mut Criterion) {
     let preroll = Models::experiments().preroll_s;

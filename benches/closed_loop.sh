@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 target=${CARGO_TARGET_DIR:-target}
 command="bash benches/closed_loop.sh"
 load_before=$(cut -d' ' -f1 /proc/loadavg)
-cargo bench --locked -p quad --bench closed_loop
+cargo bench --locked -p quad-sim --bench closed_loop
 load_after=$(cut -d' ' -f1 /proc/loadavg)
 # Criterion's estimates (ns per iteration) -> the table; one element of the closed-loop group
 # is one simulated second, so simulated seconds per wall second = elements / time.

@@ -8,7 +8,7 @@
 //! The flight: the realistic loop (identified sensor models, the FlightController flying on its
 //! own estimates) takes a drone 20 % heavier than the thesis' AR.Drone, with a 50 ms camera
 //! latency, around a 0.8 m square at 1 m height, one corner every 5 s. The CSV (one row per
-//! recorded sample, the columns of `quad::sim::csv_columns`) goes to
+//! recorded sample, the columns of `quad_sim::sim::csv_columns`) goes to
 //! `square_heavy_realistic.csv` in `DIR`, by default `custom_scenario/` in Cargo's target
 //! directory (`target/`, or `$CARGO_TARGET_DIR`). The same scenario as JSON, for
 //! `cargo run --release --example thesis -- --scenario FILE`, is written beside it.
@@ -19,7 +19,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use quad::sim::{
+use quad_sim::sim::{
     CAMERA_CENTER_M, GlobalFilter, LocalFilter, MetricsWindow, Models, Reference, Scenario,
     SimConfig, Waypoint, mode_name, simulate_with, tracking_error,
 };

@@ -10,11 +10,11 @@
 //! 0.1 mrad and 1e-4 of full motor command, as a real log would be.
 //!
 //! Output: `replay/replay.html` (open it in any browser, offline) and `replay/replay.gif` in
-//! Cargo's target directory (`target/`, or `$CARGO_TARGET_DIR` when that is set). The CSV format is described in `quad::replay` (`read_csv`).
+//! Cargo's target directory (`target/`, or `$CARGO_TARGET_DIR` when that is set). The CSV format is described in `quad_sim::replay` (`read_csv`).
 
 use std::path::PathBuf;
 
-use quad::replay::{
+use quad_sim::replay::{
     FlightLog, FlightSample, GifOptions, ReplayOptions, read_csv_file, write_gif, write_html,
 };
 
@@ -116,7 +116,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
     if let [flag, path] = &args[..]
         && flag == "--write-sample"
     {
-        quad::replay::write_csv_file(&rounded(&synthetic("sample", 0.0, 1)), path)?;
+        quad_sim::replay::write_csv_file(&rounded(&synthetic("sample", 0.0, 1)), path)?;
         println!("wrote {path}");
         return Ok(());
     }
@@ -148,7 +148,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
         },
     )?;
     if args.is_empty() {
-        quad::replay::write_csv_file(&flights[0], out.join("synthetic.csv"))?;
+        quad_sim::replay::write_csv_file(&flights[0], out.join("synthetic.csv"))?;
     }
     println!("wrote {}", html.display());
     println!("wrote {} ({frames} frames)", gif.display());

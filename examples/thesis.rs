@@ -14,15 +14,17 @@
 //! be written. `--monte-carlo N` sets the seeds of the Monte Carlo batches (default 1000).
 //!
 //! With `--scenario FILE` it flies one scenario file instead (JSON, the format of
-//! `quad::sim::Scenario::to_json`; a missing or non-physical value is refused with the field's
+//! `quad_sim::sim::Scenario::to_json`; a missing or non-physical value is refused with the field's
 //! name) and writes its CSV.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use quad::sim::{Outcome, Reference, Scenario, ThesisOptions, circle_metrics, run_all, simulate};
-use quad::sim::{local_step_metrics, mode_name, tracking_error};
+use quad_sim::sim::{
+    Outcome, Reference, Scenario, ThesisOptions, circle_metrics, run_all, simulate,
+};
+use quad_sim::sim::{local_step_metrics, mode_name, tracking_error};
 
 fn main() -> ExitCode {
     let mut options = ThesisOptions {

@@ -243,7 +243,7 @@ fn cells<const N: usize>(
 ///
 /// # Example
 /// ```
-/// use quad::replay::{read_csv, CsvError};
+/// use quad_sim::replay::{read_csv, CsvError};
 /// let text = "time_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad\n\
 ///             0.0,0,0,1,0,0,0\n\
 ///             0.1,0.1,0,1,0,0.05,0\n";
@@ -380,7 +380,7 @@ pub fn read_csv_file(path: impl AsRef<Path>) -> Result<FlightLog, CsvError> {
 ///
 /// # Example
 /// ```
-/// use quad::replay::{read_csv, write_csv, FlightLog, FlightSample};
+/// use quad_sim::replay::{read_csv, write_csv, FlightLog, FlightSample};
 /// let mut log = FlightLog::new("demo");
 /// let mut s = FlightSample::new(0.0, [0.0, 0.0, 1.0], [0.0; 3]);
 /// s.motor_commands = Some([0.5, 0.5, 0.5, 0.5]);

@@ -82,7 +82,7 @@ impl GifOptions {
 ///
 /// # Example
 /// ```
-/// use quad::replay::{gif_frame_times, FlightLog, FlightSample, GifOptions};
+/// use quad_sim::replay::{gif_frame_times, FlightLog, FlightSample, GifOptions};
 /// let log = FlightLog {
 ///     name: "a".into(),
 ///     samples: vec![

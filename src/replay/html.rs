@@ -142,7 +142,7 @@ fn flight_json(out: &mut String, log: &FlightLog) {
 ///
 /// # Example
 /// ```
-/// use quad::replay::{html_string, FlightLog, FlightSample, ReplayOptions};
+/// use quad_sim::replay::{html_string, FlightLog, FlightSample, ReplayOptions};
 /// let mut log = FlightLog::new("hover");
 /// log.push(FlightSample::new(0.0, [0.0, 0.0, 1.0], [0.0; 3])).unwrap();
 /// log.push(FlightSample::new(1.0, [0.0, 0.0, 1.0], [0.0; 3])).unwrap();
@@ -199,7 +199,7 @@ pub fn html_string(flights: &[&FlightLog], options: &ReplayOptions) -> Result<St
 <meta charset="utf-8">
 <meta http-equiv="Content-Security-Policy" content="{CONTENT_SECURITY_POLICY}">
 <meta name="viewport" content="width=device-width, initial-scale=1">
-<meta name="generator" content="quad::replay {version}">
+<meta name="generator" content="quad_sim::replay {version}">
 <title>{title}</title>
 <style>
 {PLAYER_CSS}</style>

@@ -15,7 +15,7 @@ use core::fmt;
 ///
 /// # Example
 /// ```
-/// use quad::replay::FlightSample;
+/// use quad_sim::replay::FlightSample;
 /// let s = FlightSample::new(0.5, [1.0, 0.0, 1.2], [0.0, 0.05, 0.0]);
 /// assert_eq!(s.time_s, 0.5);
 /// assert!(s.reference_m.is_none() && s.camera_fix_m.is_none() && s.motor_commands.is_none());
@@ -42,7 +42,7 @@ impl FlightSample {
     ///
     /// # Example
     /// ```
-    /// use quad::replay::FlightSample;
+    /// use quad_sim::replay::FlightSample;
     /// let mut s = FlightSample::new(0.0, [0.0; 3], [0.0; 3]);
     /// s.motor_commands = Some([0.5; 4]);
     /// assert_eq!(s.motor_commands, Some([0.5; 4]));
@@ -67,7 +67,7 @@ impl FlightSample {
 ///
 /// # Example
 /// ```
-/// use quad::replay::{FlightLog, FlightSample};
+/// use quad_sim::replay::{FlightLog, FlightSample};
 /// let mut log = FlightLog::new("hover");
 /// log.push(FlightSample::new(0.0, [0.0, 0.0, 1.0], [0.0; 3])).unwrap();
 /// log.push(FlightSample::new(0.1, [0.0, 0.0, 1.0], [0.0; 3])).unwrap();
@@ -274,7 +274,7 @@ impl FlightLog {
     /// # Example
     /// ```
     /// use approx::assert_relative_eq;
-    /// use quad::replay::{FlightLog, FlightSample};
+    /// use quad_sim::replay::{FlightLog, FlightSample};
     /// let log = FlightLog {
     ///     name: "line".into(),
     ///     samples: vec![

@@ -17,7 +17,7 @@
 //!
 //! # Example
 //! ```no_run
-//! use quad::replay::{read_csv_file, write_gif, write_html, GifOptions, ReplayOptions};
+//! use quad_sim::replay::{read_csv_file, write_gif, write_html, GifOptions, ReplayOptions};
 //! let log = read_csv_file("examples/data/sample_flight.csv")?;
 //! let options = ReplayOptions { title: "sample flight".into(), ..ReplayOptions::default() };
 //! write_html("target/replay/sample.html", &[&log], &options)?;

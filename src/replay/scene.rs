@@ -23,7 +23,7 @@ use super::{FlightLog, LogError};
 /// # Example
 /// ```
 /// use approx::assert_relative_eq;
-/// use quad::replay::OrbitCamera;
+/// use quad_sim::replay::OrbitCamera;
 /// let cam = OrbitCamera {
 ///     target_m: [0.0, 0.0, 1.0],
 ///     azimuth_rad: core::f64::consts::PI, // eye on the -x axis, looking toward +x
@@ -110,7 +110,7 @@ impl OrbitCamera {
     ///
     /// # Example
     /// ```
-    /// use quad::replay::{FlightLog, FlightSample, OrbitCamera};
+    /// use quad_sim::replay::{FlightLog, FlightSample, OrbitCamera};
     /// let log = FlightLog {
     ///     name: "a".into(),
     ///     samples: vec![FlightSample::new(0.0, [2.0, 0.0, 1.0], [0.0; 3])],

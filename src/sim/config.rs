@@ -219,7 +219,7 @@ impl SimConfig {
     ///
     /// # Example
     /// ```
-    /// use quad::sim::{ConfigError, SimConfig};
+    /// use quad_sim::sim::{ConfigError, SimConfig};
     /// let mut c = SimConfig::default();
     /// assert!(c.validate().is_ok());
     /// c.plant_rate_hz = 100.0;

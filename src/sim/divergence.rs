@@ -106,7 +106,7 @@ fn report(
 ///
 /// # Example
 /// ```
-/// use quad::sim::{DivergenceLimits, DivergenceReason, EnvelopeState, check_envelope};
+/// use quad_sim::sim::{DivergenceLimits, DivergenceReason, EnvelopeState, check_envelope};
 /// let mut s = EnvelopeState {
 ///     position_m: [0.0, 0.0, 1.0], velocity_m_s: [0.0; 3],
 ///     euler_rad: [0.0; 3], body_rate_rad_s: [0.0; 3],

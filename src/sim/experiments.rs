@@ -250,7 +250,7 @@ pub fn tracking_error(run: &Run) -> Result<f64, super::MetricsError> {
 /// ```
 /// use approx::assert_relative_eq;
 /// // The thesis' pitch gyro (table 3.3) over three minutes: -1.017 rad of drift.
-/// let (mean, _) = quad::sim::direct_integration_drift(180.0, -4.97e-5, -6.22e-5, 3e-4, 0.0);
+/// let (mean, _) = quad_sim::sim::direct_integration_drift(180.0, -4.97e-5, -6.22e-5, 3e-4, 0.0);
 /// assert_relative_eq!(mean, -4.97e-5 * 180.0 - 6.22e-5 * 180.0 * 180.0 / 2.0);
 /// ```
 pub fn direct_integration_drift(t_s: f64, b0: f64, b1: f64, arw: f64, k: f64) -> (f64, f64) {

@@ -66,7 +66,7 @@ fn check_series(t: &[f64], y: &[f64]) -> Result<(), MetricsError> {
 /// # Example
 /// ```
 /// use approx::assert_relative_eq;
-/// use quad::sim::step_metrics;
+/// use quad_sim::sim::step_metrics;
 /// // First-order response y = 1 - exp(-t/tau), tau = 0.2 s: rise time tau ln 9.
 /// let tau = 0.2;
 /// let t: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
@@ -160,7 +160,7 @@ pub fn step_metrics(
 /// # Example
 /// ```
 /// use approx::assert_relative_eq;
-/// assert_relative_eq!(quad::sim::rms(&[3.0, -4.0]).unwrap(), (12.5f64).sqrt());
+/// assert_relative_eq!(quad_sim::sim::rms(&[3.0, -4.0]).unwrap(), (12.5f64).sqrt());
 /// ```
 pub fn rms(e: &[f64]) -> Result<f64, MetricsError> {
     if e.is_empty() {
@@ -195,7 +195,7 @@ pub fn rms_tracking_error(
 /// # Example
 /// ```
 /// use approx::assert_relative_eq;
-/// use quad::sim::circle_radial_error_pct;
+/// use quad_sim::sim::circle_radial_error_pct;
 /// // A circle flown 2 % too wide everywhere has a 2 % RMS radial error.
 /// let (x, y): (Vec<f64>, Vec<f64>) = (0..100)
 ///     .map(|k| { let a = k as f64 * 0.0628; (1.0 + 0.612 * a.cos(), 2.0 + 0.612 * a.sin()) })
@@ -241,7 +241,7 @@ pub struct AngleErrorMetrics {
 /// # Example
 /// ```
 /// use approx::assert_relative_eq;
-/// use quad::sim::angle_error_metrics;
+/// use quad_sim::sim::angle_error_metrics;
 /// // An estimate drifting at 1 mrad/s over 10 s: the means of the first and last second are
 /// // 0.5 and 9.5 mrad, so the drift is 9 mrad.
 /// let t: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.01).collect();

@@ -22,7 +22,7 @@
 //!
 //! # Example
 //! ```
-//! use quad::sim::{GlobalFilter, Scenario, SimConfig, circle_metrics, simulate};
+//! use quad_sim::sim::{GlobalFilter, Scenario, SimConfig, circle_metrics, simulate};
 //! // One lap of the 0.6 m circle, perfect loop.
 //! let run = simulate(&Scenario::circle(SimConfig::perfect(), GlobalFilter::LowPass, 0.0, 1.0))?;
 //! assert!(run.completed());

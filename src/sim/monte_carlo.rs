@@ -42,7 +42,7 @@ pub struct MonteCarlo {
 ///
 /// # Example
 /// ```
-/// use quad::sim::{monte_carlo, Divergence};
+/// use quad_sim::sim::{monte_carlo, Divergence};
 /// let mc = monte_carlo(&[1, 2, 3, 4, 5], 2, |seed| -> Result<_, Divergence> {
 ///     Ok(vec![("error", seed as f64, true)])
 /// });

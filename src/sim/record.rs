@@ -189,7 +189,7 @@ impl Run {
     ///
     /// # Example
     /// ```
-    /// use quad::sim::{Scenario, SimConfig, simulate};
+    /// use quad_sim::sim::{Scenario, SimConfig, simulate};
     /// let run = simulate(&Scenario::hover(SimConfig::perfect(), 1.0)).unwrap();
     /// let log = run.to_flight_log("hover").unwrap();
     /// assert_eq!(log.samples.len(), run.samples.len());

@@ -163,7 +163,7 @@ impl Reference {
     /// # Example
     /// ```
     /// use approx::assert_relative_eq;
-    /// use quad::sim::Reference;
+    /// use quad_sim::sim::Reference;
     /// let c = Reference::Circle {
     ///     center_x_m: 2.8, center_y_m: 2.9, radius_m: 0.6, period_s: 20.0,
     ///     height_m: 1.0, yaw_rad: 0.0, start_s: 0.0,
@@ -411,7 +411,7 @@ impl Scenario {
     ///
     /// # Example
     /// ```
-    /// use quad::sim::{ConfigError, Scenario};
+    /// use quad_sim::sim::{ConfigError, Scenario};
     /// let json = r#"{ "name": "hover", "duration_s": 5.0,
     ///                 "initial_position_m": [0.0, 0.0, 1.0],
     ///                 "reference": { "local": { "steps": [

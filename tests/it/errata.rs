@@ -82,7 +82,7 @@ fn every_test_named_in_the_errata_exists() {
 
 #[test]
 fn the_parser_finds_names_in_both_forms() {
-    let text = "### x\n- Test: quad::alpha_beta (tests/a.rs), quad-x::gamma_delta\n  (and epsilon_zeta)\n- Other: no::thing\n";
+    let text = "### x\n- Test: quad_sim::alpha_beta (tests/a.rs), quad-x::gamma_delta\n  (and epsilon_zeta)\n- Other: no::thing\n";
     assert_eq!(
         named_tests(text),
         ["alpha_beta", "gamma_delta", "epsilon_zeta"]

@@ -2,7 +2,7 @@
 //!
 //! One test binary for all of them (each former `tests/*.rs` file is a module here): the
 //! package's integration tests link once, not once per file. Run one module with
-//! `cargo test -p quad --test it MODULE::`.
+//! `cargo test -p quad-sim --test it MODULE::`.
 
 mod errata;
 mod replay_browser;

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use quad::replay::{FlightLog, FlightSample, ReplayOptions, html_string, write_html};
+use quad_sim::replay::{FlightLog, FlightSample, ReplayOptions, html_string, write_html};
 
 /// Window size of every run, CSS px (device pixel ratio 1 in headless mode).
 const W: usize = 800;
@@ -26,13 +26,13 @@ const EL_DEG: f64 = 35.0;
 const DIST_M: f64 = 4.0;
 const FOV_DEG: f64 = 50.0;
 
-/// Body fill of flight 0 and flight 1 (quad::replay::FLIGHT_COLORS, written out again here so a
+/// Body fill of flight 0 and flight 1 (quad_sim::replay::FLIGHT_COLORS, written out again here so a
 /// change of palette is a deliberate edit in two places).
 const BLUE: [u8; 3] = [0, 90, 230];
 const ORANGE: [u8; 3] = [230, 100, 0];
 
 /// The test's own pinhole projection of the documented orbit camera (written from the docs of
-/// `quad::replay::OrbitCamera`, not by calling it): eye on a sphere around the target, looking
+/// `quad_sim::replay::OrbitCamera`, not by calling it): eye on a sphere around the target, looking
 /// at it, earth z up on screen.
 fn expected_pixel(p: [f64; 3], w: f64, h: f64) -> [f64; 2] {
     let (az, el, fov) = (

@@ -3,7 +3,7 @@
 
 use approx::assert_relative_eq;
 use proptest::prelude::*;
-use quad::replay::{
+use quad_sim::replay::{
     CsvError, FlightLog, FlightSample, LogError, ReplayOptions, html_string, read_csv,
     read_csv_file, write_csv,
 };
@@ -398,7 +398,7 @@ fn page_data_is_valid_json_for_any_finite_values() {
     .unwrap();
     let options = ReplayOptions {
         // A fitted view of such a box is out of range; an explicit one is not.
-        camera: Some(quad::replay::OrbitCamera {
+        camera: Some(quad_sim::replay::OrbitCamera {
             target_m: [0.0, 0.0, 1.0],
             azimuth_rad: 0.0,
             elevation_rad: 0.5,

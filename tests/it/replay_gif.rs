@@ -3,7 +3,7 @@
 
 use std::io::Cursor;
 
-use quad::replay::{
+use quad_sim::replay::{
     FLIGHT_COLORS, FlightLog, FlightSample, GifOptions, LogError, OrbitCamera, ReplayError,
     ReplayOptions, encode_gif, gif_frame_times, write_gif,
 };

@@ -3,7 +3,7 @@
 //! Every claim is checked on the simulator's own output; the tolerances are the thesis' (or
 //! the issue's) and each test says why it can fail.
 
-use quad::sim::{
+use quad_sim::sim::{
     GlobalFilter, LocalFilter, Mode, Scenario, SimConfig, circle_metrics, direct_integration_drift,
     filter_metrics, local_step_metrics, simulate, thesis_gyro_pitch,
 };
@@ -148,7 +148,7 @@ fn roll_step_transient_under_reading() {
         let get =
             |m: &[(
                 LocalFilter,
-                Result<quad::sim::AngleErrorMetrics, quad::sim::MetricsError>,
+                Result<quad_sim::sim::AngleErrorMetrics, quad_sim::sim::MetricsError>,
             )],
              f: LocalFilter| m.iter().find(|(g, _)| *g == f).unwrap().1.unwrap();
         for f in [LocalFilter::Complementary, LocalFilter::Kalman] {
@@ -196,16 +196,16 @@ fn roll_step_transient_under_reading() {
 #[test]
 fn global_filter_acceleration_needs_the_yaw_rotation() {
     let errors = |rotate: bool| -> [f64; 2] {
-        let mut models = quad::sim::Models::experiments();
+        let mut models = quad_sim::sim::Models::experiments();
         models.bank.rotate_acceleration_by_yaw = rotate;
         for p in [&mut models.flight.global.x, &mut models.flight.global.y] {
             (p.kp, p.kd, p.ki) = (6.25, 4.5, 0.0);
         }
         let mut s = Scenario::point_to_point(SimConfig::realistic(8), GlobalFilter::LowPass);
-        if let quad::sim::Reference::Waypoints { yaw_rad, .. } = &mut s.reference {
+        if let quad_sim::sim::Reference::Waypoints { yaw_rad, .. } = &mut s.reference {
             *yaw_rad = 45_f64.to_radians();
         }
-        let run = quad::sim::simulate_with(&s, &models).unwrap();
+        let run = quad_sim::sim::simulate_with(&s, &models).unwrap();
         assert!(run.completed());
         [1, 2].map(|k| {
             run.samples
@@ -234,7 +234,7 @@ fn flight_controller_position_filters_work_at_any_yaw() {
     for filter in [GlobalFilter::Complementary, GlobalFilter::Kalman] {
         let radial = |yaw_deg: f64| {
             let s = Scenario::circle(SimConfig::realistic(1), filter, yaw_deg.to_radians(), 1.0);
-            let run = quad::sim::simulate(&s).unwrap();
+            let run = quad_sim::sim::simulate(&s).unwrap();
             assert!(run.completed(), "{filter:?} at yaw {yaw_deg} diverged");
             circle_metrics(&run).unwrap().0
         };

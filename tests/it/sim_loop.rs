@@ -2,7 +2,7 @@
 //! model, bad input and divergence reports, and the replay conversion.
 
 use approx::assert_abs_diff_eq;
-use quad::sim::{
+use quad_sim::sim::{
     ConfigError, DivergenceReason, GlobalFilter, Models, Outcome, Reference, Scenario, SimConfig,
     SimError, csv_columns, simulate, simulate_with,
 };
@@ -41,7 +41,7 @@ fn sensors_run_at_their_rates() {
     let s = &run.samples;
     let fixes = s.last().unwrap().camera_fixes - s.first().unwrap().camera_fixes;
     assert!((299..=301).contains(&fixes), "{fixes} fixes in 10 s");
-    let changes = |f: &dyn Fn(&quad::sim::Sample) -> f64| {
+    let changes = |f: &dyn Fn(&quad_sim::sim::Sample) -> f64| {
         s.windows(2).filter(|w| f(&w[0]) != f(&w[1])).count()
     };
     let sonar = changes(&|x| x.sonar_m);
@@ -61,7 +61,7 @@ fn sensors_run_at_their_rates() {
 #[test]
 fn camera_latency_delays_the_fixes() {
     let mut base = hover(SimConfig::realistic(9), 3.0);
-    base.config.mode = quad::sim::Mode::Observe; // same flight in both runs: true state fed back
+    base.config.mode = quad_sim::sim::Mode::Observe; // same flight in both runs: true state fed back
     let mut late = base.clone();
     late.config.camera_latency_s = 0.1;
     let a = simulate(&base).unwrap();
@@ -83,7 +83,7 @@ fn runs_are_reproducible_from_their_seed() {
     let b = simulate(&hover(SimConfig::realistic(11), 2.0)).unwrap();
     let c = simulate(&hover(SimConfig::realistic(12), 2.0)).unwrap();
     // Compare bit patterns: unavailable values are NaN, and NaN != NaN.
-    let bits = |r: &quad::sim::Run| -> Vec<Vec<u64>> {
+    let bits = |r: &quad_sim::sim::Run| -> Vec<Vec<u64>> {
         r.samples
             .iter()
             .map(|s| s.values().iter().map(|v| v.to_bits()).collect())

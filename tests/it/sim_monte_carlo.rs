@@ -5,10 +5,10 @@
 //! otherwise; `QUAD_SIM_SEEDS=N` sets the count explicitly. The full count:
 //!
 //! ```text
-//! cargo test --release -p quad --test it sim_monte_carlo::
+//! cargo test --release -p quad-sim --test it sim_monte_carlo::
 //! ```
 
-use quad::sim::monte_carlo_flights;
+use quad_sim::sim::monte_carlo_flights;
 
 fn seed_count() -> u64 {
     if let Some(n) = std::env::var("QUAD_SIM_SEEDS")

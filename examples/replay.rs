@@ -9,12 +9,12 @@
 //! The last form regenerates the committed sample log: the synthetic flight, rounded to 0.1 mm,
 //! 0.1 mrad and 1e-4 of full motor command, as a real log would be.
 //!
-//! Output: `target/replay/replay.html` (open it in any browser, offline) and
-//! `target/replay/replay.gif`. The CSV format is described in `quad::replay` (`read_csv`).
+//! Output: `replay/replay.html` (open it in any browser, offline) and `replay/replay.gif` in
+//! Cargo's target directory (`target/`, or `$CARGO_TARGET_DIR` when that is set). The CSV format is described in `quad_sim::replay` (`read_csv`).
 
 use std::path::PathBuf;
 
-use quad::replay::{
+use quad_sim::replay::{
     FlightLog, FlightSample, GifOptions, ReplayOptions, read_csv_file, write_gif, write_html,
 };
 
@@ -116,7 +116,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
     if let [flag, path] = &args[..]
         && flag == "--write-sample"
     {
-        quad::replay::write_csv_file(&rounded(&synthetic("sample", 0.0, 1)), path)?;
+        quad_sim::replay::write_csv_file(&rounded(&synthetic("sample", 0.0, 1)), path)?;
         println!("wrote {path}");
         return Ok(());
     }
@@ -129,7 +129,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
         args.iter().map(read_csv_file).collect::<Result<_, _>>()?
     };
     let refs: Vec<&FlightLog> = flights.iter().collect();
-    let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/replay");
+    let out = target_dir().join("replay");
     let options = ReplayOptions {
         title: "quad flight replay".into(),
         ..ReplayOptions::default()
@@ -148,9 +148,23 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
         },
     )?;
     if args.is_empty() {
-        quad::replay::write_csv_file(&flights[0], out.join("synthetic.csv"))?;
+        quad_sim::replay::write_csv_file(&flights[0], out.join("synthetic.csv"))?;
     }
     println!("wrote {}", html.display());
     println!("wrote {} ({frames} frames)", gif.display());
     Ok(())
+}
+
+/// Cargo's target directory: where this example's binary lies (`<target>/<profile>/examples/`),
+/// so that `CARGO_TARGET_DIR` is honoured; else `$CARGO_TARGET_DIR`, else `target/`.
+fn target_dir() -> PathBuf {
+    let from_exe = std::env::current_exe().ok().and_then(|exe| {
+        let examples = exe.parent()?;
+        (examples.file_name()? == "examples")
+            .then(|| examples.parent()?.parent().map(PathBuf::from))
+            .flatten()
+    });
+    from_exe
+        .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from))
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"))
 }

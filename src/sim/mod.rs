@@ -22,7 +22,7 @@
 //!
 //! # Example
 //! ```
-//! use quad::sim::{GlobalFilter, Scenario, SimConfig, circle_metrics, simulate};
+//! use quad_sim::sim::{GlobalFilter, Scenario, SimConfig, circle_metrics, simulate};
 //! // One lap of the 0.6 m circle, perfect loop.
 //! let run = simulate(&Scenario::circle(SimConfig::perfect(), GlobalFilter::LowPass, 0.0, 1.0))?;
 //! assert!(run.completed());
@@ -64,4 +64,4 @@ pub use scenario::{
     CAMERA_CENTER_M, CAMERA_X_RANGE_M, CAMERA_Y_RANGE_M, GlobalFilter, HOVER_HEIGHT_M, LocalFilter,
     LocalStep, MetricsWindow, Reference, Scenario, Setpoint, Waypoint,
 };
-pub use summary::{Claim, Summary, SummaryRow};
+pub use summary::{Claim, Status, Summary, SummaryRow};

@@ -301,10 +301,50 @@ pub fn median_and_worst(values: &[f64], larger_is_worse: bool) -> Option<(f64, f
     Some((median, worst))
 }
 
+/// The value that at least `fraction` (in `(0, 1]`) of the runs are no worse than, by the
+/// nearest-rank rule: of `n` values sorted best first, the `ceil(fraction * n)`-th. `fraction`
+/// 1 is the worst, 0.5 the lower median. NaNs are ignored; `None` when no value is left or
+/// `fraction` is outside `(0, 1]`.
+pub fn no_worse_than_fraction(values: &[f64], larger_is_worse: bool, fraction: f64) -> Option<f64> {
+    if !(fraction > 0.0 && fraction <= 1.0) {
+        return None;
+    }
+    let mut v: Vec<f64> = values.iter().copied().filter(|v| !v.is_nan()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    if !larger_is_worse {
+        v.reverse();
+    }
+    // The rank is at least 1 and at most n for a fraction in (0, 1].
+    let rank = (fraction * v.len() as f64).ceil() as usize;
+    Some(v[rank.clamp(1, v.len()) - 1])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn nearest_rank_fractions() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(no_worse_than_fraction(&v, true, 0.99), Some(99.0));
+        assert_eq!(no_worse_than_fraction(&v, true, 1.0), Some(100.0));
+        assert_eq!(no_worse_than_fraction(&v, true, 0.5), Some(50.0));
+        assert_eq!(no_worse_than_fraction(&v, false, 0.99), Some(2.0));
+        // 1000 runs: the 990th best; the ten worst lie beyond it.
+        let w: Vec<f64> = (1..=1000).map(f64::from).collect();
+        assert_eq!(no_worse_than_fraction(&w, true, 0.99), Some(990.0));
+        assert_eq!(
+            no_worse_than_fraction(&[f64::NAN, 3.0], true, 0.99),
+            Some(3.0)
+        );
+        assert_eq!(no_worse_than_fraction(&[], true, 0.99), None);
+        assert_eq!(no_worse_than_fraction(&v, true, 0.0), None);
+        assert_eq!(no_worse_than_fraction(&v, true, 1.5), None);
+    }
 
     #[test]
     fn overshoot_matches_second_order_formula() {

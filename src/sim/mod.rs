@@ -55,7 +55,7 @@ pub use experiments::{
 };
 pub use metrics::{
     AngleErrorMetrics, MetricsError, StepMetrics, angle_error_metrics, circle_radial_error_pct,
-    median_and_worst, rms, rms_tracking_error, step_metrics,
+    median_and_worst, no_worse_than_fraction, rms, rms_tracking_error, step_metrics,
 };
 pub use monte_carlo::{MetricStats, MonteCarlo, RunMetrics, monte_carlo};
 pub use plot::{Panel, PlotError, Series, write_svg};

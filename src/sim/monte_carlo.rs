@@ -1,4 +1,5 @@
-//! Monte Carlo over seeds on all cores (`std::thread::scope`), with median and worst metrics.
+//! Monte Carlo over seeds on all cores (`std::thread::scope`), with median, 99th percentile and
+//! worst metrics.
 
 use core::sync::atomic::{AtomicUsize, Ordering};
 use std::collections::BTreeMap;
@@ -6,16 +7,19 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::divergence::Divergence;
-use super::metrics::median_and_worst;
+use super::metrics::{median_and_worst, no_worse_than_fraction};
 
 /// Named metric values of one run (name, value, larger-is-worse).
 pub type RunMetrics = Vec<(&'static str, f64, bool)>;
 
-/// Median and worst of one metric over the runs that completed.
+/// Median, 99th percentile and worst of one metric over the runs that completed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MetricStats {
     /// Median.
     pub median: f64,
+    /// The value at least 99 % of the runs are no worse than (nearest rank: of 1000 runs, the
+    /// 990th best), what "a flight stays within" is checked against.
+    pub p99: f64,
     /// Worst (largest, or smallest for a larger-is-better metric).
     pub worst: f64,
     /// Seed of the worst run.
@@ -29,12 +33,12 @@ pub struct MonteCarlo {
     pub runs: usize,
     /// The runs that diverged, with their seed and report.
     pub diverged: Vec<(u64, Divergence)>,
-    /// Median and worst per metric over the completed runs.
+    /// Median, 99th percentile and worst per metric over the completed runs.
     pub stats: BTreeMap<&'static str, MetricStats>,
 }
 
 /// Run `run(seed)` for every seed on `threads` worker threads (0: all available cores) and
-/// gather median and worst of each metric.
+/// gather median, 99th percentile and worst of each metric.
 ///
 /// Work is handed out one seed at a time from a shared counter, so a slow run does not stall
 /// a thread's whole share; results do not depend on the thread count (each run depends only on
@@ -109,11 +113,13 @@ where
         .filter_map(|(name, (larger, vs))| {
             let plain: Vec<f64> = vs.iter().map(|(v, _)| *v).collect();
             let (median, worst) = median_and_worst(&plain, larger)?;
+            let p99 = no_worse_than_fraction(&plain, larger, 0.99)?;
             let worst_seed = vs.iter().find(|(v, _)| *v == worst).map_or(0, |(_, s)| *s);
             Some((
                 name,
                 MetricStats {
                     median,
+                    p99,
                     worst,
                     worst_seed,
                 },

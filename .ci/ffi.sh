@@ -20,8 +20,7 @@
 #   7. fuzz: the exported step under libFuzzer for FUZZ_SECONDS (default 60), executions printed
 #
 # Environment: FUZZ_SECONDS (default 60; 0 skips the fuzz run), FFI_SKIP_APT=1 (skip step 1),
-# FFI_STRESS_CALLS (default 10000000), FFI_TEXT_LIMIT_BYTES (default 49152 = 48 KiB;
-# FFI_TEXT_LIMIT_ARDRONE1_BYTES for the AR.Drone 1, default 61440),
+# FFI_STRESS_CALLS (default 10000000), FFI_TEXT_LIMIT_BYTES (default 49152 = 48 KiB, every drone),
 # FFI_WRITE_RESULTS=1 (also write the drone figures to docs/results.md), CARGO_TARGET_DIR
 # (default target/; the firmware, fuzz and C builds go to its firmware-*/, ffi-fuzz/ and ffi-c/).
 set -euo pipefail
@@ -37,11 +36,8 @@ FUZZ_TARGET_DIR=$HOST_TARGET_DIR/ffi-fuzz
 BUILD=$HOST_TARGET_DIR/ffi-c
 FUZZ_SECONDS=${FUZZ_SECONDS:-60}
 STRESS_CALLS=${FFI_STRESS_CALLS:-10000000}
-# Largest text the library may add to a drone's program (issue 6, 14). The AR.Drone 1 (Thumb,
-# every float operation a call) does not meet issue 14's 48 KiB yet: its own limit holds the
-# figure from growing until quad-control's configuration code shrinks (quad-ffi/README.md).
+# Largest text the library may add to each drone's program (issues 6, 14).
 TEXT_LIMIT=${FFI_TEXT_LIMIT_BYTES:-$((48 * 1024))}
-TEXT_LIMIT_ARDRONE1=${FFI_TEXT_LIMIT_ARDRONE1_BYTES:-$((60 * 1024))}
 
 step "packages (armhf, rustc-web, armel and armhf cross gcc, qemu-user, nightly rust-src)"
 PKGS=(rustc-web libstd-rust-web-dev:armhf gcc-arm-linux-gnueabihf g++-arm-linux-gnueabihf
@@ -166,7 +162,7 @@ for drone in ardrone1 ardrone2 armhf; do
     if grep -q quad_ffi_panic_is_reachable <<<"$undefined"; then die "$drone: a panic is reachable"; fi
 
     step "$drone: the C examples built as the driver is built, run under qemu-arm -cpu ${CPU[$drone]}"
-    make -s -C examples/c "${FORM[$drone]}" "$out/empty" BUILD="$out" QUAD_LIB="$lib" QUAD_LDLIBS= \
+    make -s -C examples/c "${FORM[$drone]}" "$out/minimal" "$out/empty" BUILD="$out" QUAD_LIB="$lib" QUAD_LDLIBS= \
         CC="$pre-gcc" CXX="$pre-g++" CFLAGS="${CFL[$drone]}" CXXFLAGS="${CFL[$drone]}"
     sfx=${SUFFIX[$drone]}
     file "$out/driver_loop$sfx" | grep -q 'ELF 32-bit LSB.*ARM' || die "not a 32-bit ARM binary"
@@ -183,14 +179,17 @@ for drone in ardrone1 ardrone2 armhf; do
 
     step "$drone: text the library adds (-Wl,--gc-sections), instructions per step"
     size_of() { "$pre-size" -B "$1" | awk 'NR == 2 { print $1 }'; }
-    added=$(($(size_of "$out/minimal$sfx") - $(size_of "$out/empty")))
+    # Of the C build of minimal.c for every drone, against the empty C program: gcc links the
+    # helpers the library calls from the static libgcc.a, so the figure counts them, while a
+    # C++ link (g++) would take the AR.Drone 1's soft-float helpers from the shared
+    # libgcc_s.so.1 and leave them out of the figure (quad-ffi/firmware.sh).
+    added=$(($(size_of "$out/minimal") - $(size_of "$out/empty")))
     # Instructions per step: qemu with one instruction per translation block (-singlestep)
     # logs one line per executed instruction (-d exec,nochain); (run of 2N - run of N) / N.
     count() { "${qemu[@]}" -singlestep -d exec,nochain -D /dev/stderr "$out/step_count$sfx" "$1" 2>&1 >/dev/null | wc -l; }
     n=200
     per_step=$(( ($(count $((2 * n))) - $(count $n)) / n ))
     limit=$TEXT_LIMIT
-    [[ $drone != ardrone1 ]] || limit=$TEXT_LIMIT_ARDRONE1
     printf 'FFI_TEXT_BYTES %s=%d (%.1f KiB, limit %d KiB) FFI_INSTRUCTIONS_PER_STEP %s=%d\n' \
         "$drone" "$added" "$(awk -v a="$added" 'BEGIN { print a / 1024 }')" $((limit / 1024)) "$drone" "$per_step"
     printf '| %s | %s | %s | %d bytes | %d |\n' "$drone" \
@@ -204,7 +203,9 @@ if [[ ${FFI_WRITE_RESULTS:-0} == 1 ]]; then
         cat "$results"
         echo
         echo "Text: of \`examples/c/minimal.c\` linked with the firmware library, minus an empty C program"
-        echo "(\`-Wl,--gc-sections\`). Instructions: \`examples/c/step_count.c\` in a steady hover"
+        echo "(\`-Wl,--gc-sections\`), both built as C with the drone's flags, so that the AR.Drone 1's figure"
+        echo "includes the soft-float and division helpers the library takes from the C toolchain's static libgcc"
+        echo "(quad-ffi/firmware.sh), which the empty program does not use. Instructions: \`examples/c/step_count.c\` in a steady hover"
         echo "(high-pass attitude filter, low-pass position filter, no fix), counted under qemu-arm"
         echo "with \`-singlestep -d exec,nochain\` as (run of 400 steps - run of 200) / 200."
         echo

@@ -1,13 +1,23 @@
 #!/usr/bin/env bash
 # The drones' static library: `bash quad-ffi/firmware.sh DRONE OUT_DIR` writes
 # OUT_DIR/libquad_ffi.a and prints its path as the last line. quad-ffi without its `std`
-# feature (#![no_std], no unwinding: the root Cargo.toml's `firmware` profile), the staticlib
-# alone, math from libm. Why these targets: quad-ffi/README.md, "The drones".
+# feature (#![no_std], no unwinding: .cargo/config.toml's `firmware` profile, `firmware-armv5`
+# for the AR.Drone 1), the staticlib alone, math from libm. Why these targets:
+# quad-ffi/README.md, "The drones".
 #
 #   ardrone1  AR.Drone 1 (ARM926EJ-S, ARMv5TE, no FPU): armv5te-unknown-linux-gnueabi, Thumb
-#             code (denser than ARM code; it interworks with the driver's ARM code), soft float; core built from source by nightly cargo (-Zbuild-std=core, rust-src),
-#             since rustup has no standard library for this target here. Links into the
-#             driver's `arm-linux-gnueabi-g++ -march=armv5te` build.
+#             code (denser than ARM code; it interworks with the driver's ARM code), soft
+#             float, everything at opt-level z (profile firmware-armv5); core built from
+#             source by nightly cargo (-Zbuild-std=core, rust-src), since rustup has no
+#             standard library for this target here. Links into the driver's
+#             `arm-linux-gnueabi-g++ -march=armv5te` build. The library leaves out Rust's
+#             compiler_builtins: its soft-float, division and shift helpers (__aeabi_fadd,
+#             __aeabi_uidiv, ...) come from the C toolchain's libgcc, which gcc links into
+#             every program and which the driver's own float code uses too. With Rust's copy
+#             in the library, a g++ link kept all of its helpers, used or not, and
+#             its mem* in place of the C library's. ffi.sh's text figure is of a C link,
+#             which takes the helpers from the static libgcc.a and so counts them (g++ takes
+#             them from the shared libgcc_s.so.1).
 #   ardrone2  AR.Drone 2 driver (Cortex-A8): armv7-unknown-linux-gnueabi with the VFPv3 unit
 #             used inside functions and floats passed in integer registers (the softfp ABI of
 #             `-mfloat-abi=softfp`), Thumb-2 as the driver's `-mthumb`; no NEON (its vector
@@ -32,12 +42,16 @@ build_dir=${CARGO_TARGET_DIR:-$root/target}/firmware-$drone
 extra=${QUAD_FFI_EXTRA_RUSTFLAGS:-}
 cargo=(cargo)
 build_std=()
+profile=firmware
+libgcc_helpers=0
 case $drone in
 ardrone1)
     target=armv5te-unknown-linux-gnueabi
     cargo=(cargo +nightly)
     build_std=(-Zbuild-std=core)
     flags="-C target-feature=+thumb-mode -C force-unwind-tables=no"
+    profile=firmware-armv5
+    libgcc_helpers=1
     ;;
 ardrone2)
     target=armv7-unknown-linux-gnueabi
@@ -64,10 +78,17 @@ export "$var=$flags $extra"
 # rustc warns that the target features above are unstable (they are ABI-neutral here: the
 # float ABI stays the target's); keep the rest of its output.
 CARGO_TARGET_DIR=$build_dir "${cargo[@]}" rustc --locked --quiet "${build_std[@]}" \
-    --profile firmware -p quad-ffi --lib --crate-type staticlib --no-default-features \
+    --profile "$profile" -p quad-ffi --lib --crate-type staticlib --no-default-features \
     --target "$target" 2>&1 | { grep -v -E "unstable feature specified|not stably supported|^ *\\|$|^ *= note|^$" || true; } >&2
-lib=$build_dir/$target/firmware/libquad_ffi.a
+lib=$build_dir/$target/$profile/libquad_ffi.a
 [[ -f $lib ]] || { echo "firmware.sh: no $lib" >&2; exit 1; }
 mkdir -p "$out_dir"
 cp "$lib" "$out_dir/libquad_ffi.a"
+if ((libgcc_helpers)); then
+    ar=arm-linux-gnueabi-ar
+    command -v "$ar" >/dev/null || { echo "firmware.sh: no $ar (gcc-arm-linux-gnueabi)" >&2; exit 1; }
+    builtins=$("$ar" t "$out_dir/libquad_ffi.a" | grep '^compiler_builtins-' || true)
+    [[ -n $builtins ]] || { echo "firmware.sh: no compiler_builtins member in $lib" >&2; exit 1; }
+    "$ar" d "$out_dir/libquad_ffi.a" $builtins
+fi
 echo "$(cd "$out_dir" && pwd)/libquad_ffi.a"

@@ -470,17 +470,19 @@ impl LocalController {
             channels.yaw,
         ];
         let mut next = *self;
-        for (j, pid) in [
+        // Zipped, not indexed: an index the optimiser cannot bound at opt-level z would leave
+        // a panic in the firmware step.
+        for ((pid, target), input) in [
             &mut next.height,
             &mut next.roll,
             &mut next.pitch,
             &mut next.yaw,
         ]
         .into_iter()
-        .enumerate()
+        .zip(targets)
+        .zip(&inputs)
         {
-            pid.handover(targets[j], &inputs[j])
-                .map_err(LocalError::Pid)?;
+            pid.handover(target, input).map_err(LocalError::Pid)?;
         }
         *self = next;
         Ok(())

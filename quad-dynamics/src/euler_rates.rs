@@ -152,4 +152,44 @@ impl RollPitchTrig {
     pub fn euler_rates_or_body(&self, body_rate_rad_s: [f32; 3]) -> [f32; 3] {
         self.euler_rates(body_rate_rad_s).unwrap_or(body_rate_rad_s)
     }
+
+    /// [`RollPitchTrig::euler_rates_or_body`] for values the caller has already checked: finite
+    /// body rates, and sines and cosines in [-1, 1] (as [`RollPitchTrig::from_angles`] of
+    /// finite angles gives). For those, [`RollPitchTrig::euler_rates`] can only refuse at the
+    /// gimbal guard (the rates stay within ten times the body rates, so they cannot
+    /// overflow), so only that is tested here: the same result, without checking the inputs
+    /// again.
+    ///
+    /// Never panics; for inputs outside that contract the result may be non-finite (it is not
+    /// an error path).
+    ///
+    /// # Example
+    /// ```
+    /// use quad_dynamics::RollPitchTrig;
+    /// let t = RollPitchTrig::from_angles(0.3, -0.2);
+    /// let body = [0.1, 0.2, 0.3];
+    /// assert_eq!(t.euler_rates_or_body_checked(body), t.euler_rates_or_body(body));
+    /// let near_lock = RollPitchTrig::from_angles(0.3, 1.5);
+    /// assert_eq!(near_lock.euler_rates_or_body_checked(body), body);
+    /// ```
+    #[inline]
+    #[must_use]
+    pub fn euler_rates_or_body_checked(&self, body_rate_rad_s: [f32; 3]) -> [f32; 3] {
+        let Self {
+            sin_roll: sphi,
+            cos_roll: cphi,
+            sin_pitch: sth,
+            cos_pitch: cth,
+        } = *self;
+        let [p, q, r] = body_rate_rad_s;
+        if cth.abs() <= Self::MIN_COS_PITCH {
+            return body_rate_rad_s;
+        }
+        let tth = sth / cth;
+        [
+            p + sphi * tth * q + cphi * tth * r,
+            cphi * q - sphi * r,
+            (sphi * q + cphi * r) / cth,
+        ]
+    }
 }

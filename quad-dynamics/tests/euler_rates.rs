@@ -75,6 +75,18 @@ proptest! {
         prop_assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits));
     }
 
+    /// The checked path is the guarded one bit for bit for the values its contract names: any
+    /// finite angles (so sines and cosines in [-1, 1]) and finite body rates, up to far beyond
+    /// any gyro's range.
+    #[test]
+    fn checked_path_is_the_guarded_one_bit_for_bit(roll in -7.0f32..7.0, pitch in -7.0f32..7.0,
+                                                   w in proptest::array::uniform3(-1e30f32..1e30)) {
+        let t = RollPitchTrig::from_angles(roll, pitch);
+        let got = t.euler_rates_or_body_checked(w);
+        let want = t.euler_rates_or_body(w);
+        prop_assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits));
+    }
+
     /// Never a panic and never a non-finite rate from finite input, over all finite bit
     /// patterns (sines and cosines far outside [-1, 1] included).
     #[test]

@@ -93,13 +93,13 @@ impl AttitudePair {
         dt_s: f32,
     ) -> Result<[f32; 2], EstimatorError> {
         let tilt = || AccelTilt::from_accel(accel_g[0], accel_g[1], accel_g[2]).ok();
-        let next = match *self {
-            Self::HighPass(f) => Self::HighPass(next_pair(f, rates_rad_s, None, dt_s)?),
-            Self::Complementary(f) => Self::Complementary(next_pair(f, rates_rad_s, tilt(), dt_s)?),
-            Self::Kalman(f) => Self::Kalman(next_pair(f, rates_rad_s, tilt(), dt_s)?),
-            Self::ArDrone(f) => Self::ArDrone(next_pair(f, rates_rad_s, tilt(), dt_s)?),
-        };
-        *self = next;
+        // Only the active variant's filters are copied in and stored back, not the whole enum.
+        match self {
+            Self::HighPass(f) => *f = next_pair(*f, rates_rad_s, None, dt_s)?,
+            Self::Complementary(f) => *f = next_pair(*f, rates_rad_s, tilt(), dt_s)?,
+            Self::Kalman(f) => *f = next_pair(*f, rates_rad_s, tilt(), dt_s)?,
+            Self::ArDrone(f) => *f = next_pair(*f, rates_rad_s, tilt(), dt_s)?,
+        }
         Ok(self.angles_rad())
     }
 

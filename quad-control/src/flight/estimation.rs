@@ -102,8 +102,10 @@ impl Estimation {
         let est = FlightError::Estimator;
         let dt = s.dt_s;
         let [ax, ay, az] = s.accel_g;
-        // Eq. 2.8 at the previous estimate; the body rates themselves near the gimbal lock.
-        let [roll_rate, pitch_rate, yaw_rate] = self.trig.euler_rates_or_body(s.gyro_rad_s);
+        // Eq. 2.8 at the previous estimate; the body rates themselves near the gimbal lock. The
+        // gyro was checked with the sample and the sines and cosines are of the finite estimate,
+        // so only the gimbal guard is left to test.
+        let [roll_rate, pitch_rate, yaw_rate] = self.trig.euler_rates_or_body_checked(s.gyro_rad_s);
         let height = match s.height_m {
             Some(h) => {
                 let mut next = self.vertical_speed;

@@ -434,24 +434,18 @@ impl Pid {
     pub(crate) fn update_checked(&mut self, input: &PidInput) -> f32 {
         // The law in plain f32; only if a term overflowed (kp * 1e38, a tiny dt, ...) is it
         // computed again with every term bounded to f32::MAX / 8, so that no finite input can
-        // make the state non-finite. `unlimited` sums the integral, the derivative and the
-        // other terms: it is finite only if every one of them is.
-        let mut next = self.law::<false>(input);
-        if !next.unlimited.is_finite() {
-            next = self.law::<true>(input);
+        // make the state non-finite.
+        match self.law::<false>(input) {
+            Some(output) => output,
+            None => self.law::<true>(input).unwrap_or(0.0),
         }
-        self.integral = next.integral;
-        self.derivative = next.derivative;
-        self.previous = next.previous;
-        self.unlimited = next.unlimited;
-        self.achieved = next.output;
-        self.initialized = true;
-        next.output
     }
 
-    /// The control law (see [`PidConfig`]); with `BOUND`, every term bounded to
-    /// `f32::MAX / 8` so that sums of them stay finite.
-    fn law<const BOUND: bool>(&self, input: &PidInput) -> Step {
+    /// The control law (see [`PidConfig`]): stores the new state and returns the output, or,
+    /// without `BOUND`, returns `None` and stores nothing if a term overflowed. With `BOUND`,
+    /// every term is bounded to `f32::MAX / 8` so that sums of them stay finite, and it always
+    /// stores.
+    fn law<const BOUND: bool>(&mut self, input: &PidInput) -> Option<f32> {
         let b = |x: f32| if BOUND { bounded(x) } else { x };
         let c = &self.config;
         let dt = input.dt_s;
@@ -492,14 +486,20 @@ impl Pid {
             }
         }
         let integral = clamp_sym(integral, c.integral_limit);
+        // The sum of the integral, the derivative and the other terms: finite only if every
+        // one of them is, so this one test covers every value stored.
         let unlimited = p + integral + d + ff;
-        Step {
-            integral,
-            derivative: d,
-            previous: self.history(input, e),
-            unlimited,
-            output: clamp_f(unlimited, c.output_min, c.output_max),
+        if !BOUND && !unlimited.is_finite() {
+            return None;
         }
+        let output = clamp_f(unlimited, c.output_min, c.output_max);
+        self.previous = self.history(input, e);
+        self.integral = integral;
+        self.derivative = d;
+        self.unlimited = unlimited;
+        self.achieved = output;
+        self.initialized = true;
+        Some(output)
     }
 
     /// The mixer's report: the value of this channel that was actually produced, in output units.
@@ -562,15 +562,6 @@ impl Pid {
         self.initialized = true;
         Ok(())
     }
-}
-
-/// The state a step computes.
-struct Step {
-    integral: f32,
-    derivative: f32,
-    previous: f32,
-    unlimited: f32,
-    output: f32,
 }
 
 /// `x` clamped to `[-limit, limit]` (`limit >= 0`, may be infinite).

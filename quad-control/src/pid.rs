@@ -453,7 +453,7 @@ impl Pid {
         let p = b(c.kp * e);
         let ff = b(input.feed_forward);
         let raw_d = self.raw_derivative(input, e, b);
-        let d = if c.derivative_lowpass_s > 0.0 && self.initialized {
+        let d = if self.initialized && c.derivative_lowpass_s > 0.0 {
             self.derivative + dt / (c.derivative_lowpass_s + dt) * (raw_d - self.derivative)
         } else {
             raw_d

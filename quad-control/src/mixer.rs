@@ -402,11 +402,11 @@ fn fit_yaw(rp_s: &[f32; 4], yaw: &[f32; 4], range: f32) -> ([f32; 4], f32, f32) 
 }
 
 fn max4(v: &[f32; 4]) -> f32 {
-    max_f(max_f(v[0], v[1]), max_f(v[2], v[3]))
+    max_f(max_f(max_f(v[0], v[1]), v[2]), v[3])
 }
 
 fn min4(v: &[f32; 4]) -> f32 {
-    min_f(min_f(v[0], v[1]), min_f(v[2], v[3]))
+    min_f(min_f(min_f(v[0], v[1]), v[2]), v[3])
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use num_traits::Float;
 
 use quad_dynamics::wrap_angle;
 
-use crate::util::{all_finite, bounded, clamp_f, clamp_ordered, max_f, min_f};
+use crate::util::{BIG, all_finite, bounded, clamp_f, clamp_ordered, max_f, min_f};
 
 /// Where the derivative term comes from.
 ///
@@ -362,10 +362,11 @@ impl Pid {
         Limit::of(self.unlimited, self.achieved)
     }
 
-    /// The error term as the update computes it: bounded (the difference of two finite values
-    /// may be infinite, which the wrap would make NaN), wrapped (if configured) and saturated.
-    fn error(&self, input: &PidInput) -> f32 {
-        let mut e = bounded(input.setpoint - input.measurement);
+    /// The error term as the update computes it: bounded by `b` (the difference of two finite
+    /// values may be infinite, which the wrap would make NaN; [`Pid::law`] without `BOUND` has
+    /// checked that it is within the bound), wrapped (if configured) and saturated.
+    fn error(&self, input: &PidInput, b: impl Fn(f32) -> f32) -> f32 {
+        let mut e = b(input.setpoint - input.measurement);
         if self.config.wrap_error {
             e = wrap_angle(e);
         }
@@ -432,9 +433,9 @@ impl Pid {
     /// positive dt): the controllers check all their PIDs' inputs at once.
     #[inline]
     pub(crate) fn update_checked(&mut self, input: &PidInput) -> f32 {
-        // The law in plain f32; only if a term overflowed (kp * 1e38, a tiny dt, ...) is it
-        // computed again with every term bounded to f32::MAX / 8, so that no finite input can
-        // make the state non-finite.
+        // The law in plain f32; only if the error is beyond f32::MAX / 8 or a term overflowed
+        // (kp * 1e38, a tiny dt, ...) is it computed again with every term bounded to
+        // f32::MAX / 8, so that no finite input can make the state non-finite.
         match self.law::<false>(input) {
             Some(output) => output,
             None => self.law::<true>(input).unwrap_or(0.0),
@@ -442,14 +443,17 @@ impl Pid {
     }
 
     /// The control law (see [`PidConfig`]): stores the new state and returns the output, or,
-    /// without `BOUND`, returns `None` and stores nothing if a term overflowed. With `BOUND`,
-    /// every term is bounded to `f32::MAX / 8` so that sums of them stay finite, and it always
-    /// stores.
+    /// without `BOUND`, returns `None` and stores nothing if the error is beyond
+    /// `f32::MAX / 8` or a term overflowed. With `BOUND`, every term is bounded to
+    /// `f32::MAX / 8` so that sums of them stay finite, and it always stores.
     fn law<const BOUND: bool>(&mut self, input: &PidInput) -> Option<f32> {
         let b = |x: f32| if BOUND { bounded(x) } else { x };
+        if !BOUND && !((input.setpoint - input.measurement).abs() <= BIG) {
+            return None;
+        }
         let c = &self.config;
         let dt = input.dt_s;
-        let e = self.error(input);
+        let e = self.error(input, b);
         let p = b(c.kp * e);
         let ff = b(input.feed_forward);
         let raw_d = self.raw_derivative(input, e, b);
@@ -462,15 +466,20 @@ impl Pid {
         // Integrator: candidate step, then anti-windup.
         let e_int = if e.abs() <= c.integral_band { e } else { 0.0 };
         let mut integral = b(self.integral + b(c.ki * e_int * dt));
-        if let AntiWindup::BackCalculation { tracking_time_s } = c.anti_windup
-            && self.initialized
-        {
-            let excess = b(self.achieved - self.unlimited);
-            // At most the whole excess per step (dt > tracking time would overshoot).
-            let k = min_f(dt / tracking_time_s, 1.0);
-            integral = b(integral + k * excess);
-        }
-        if c.anti_windup != AntiWindup::None && integral != self.integral {
+        let conditional = match c.anti_windup {
+            AntiWindup::None => false,
+            AntiWindup::Clamp => true,
+            AntiWindup::BackCalculation { tracking_time_s } => {
+                if self.initialized {
+                    let excess = b(self.achieved - self.unlimited);
+                    // At most the whole excess per step (dt > tracking time would overshoot).
+                    let k = min_f(dt / tracking_time_s, 1.0);
+                    integral = b(integral + k * excess);
+                }
+                true
+            }
+        };
+        if conditional && integral != self.integral {
             let previous_limit = if self.initialized {
                 self.limit()
             } else {
@@ -547,7 +556,7 @@ impl Pid {
         }
         let c = self.config;
         let output = clamp_ordered(output, c.output_min, c.output_max);
-        let e = self.error(input);
+        let e = self.error(input, bounded);
         let mut fresh = *self;
         fresh.initialized = false;
         let d = fresh.raw_derivative(input, e, bounded);

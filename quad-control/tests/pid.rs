@@ -369,3 +369,36 @@ fn the_general_law_bounds_its_terms_only_after_an_overflow() {
     assert_eq!(pid.update(&input(f32::MAX)), Ok(big + big));
     assert!(pid.integral().is_finite());
 }
+
+/// An error beyond `f32::MAX / 8` (finite set point and measurement far apart) is bounded to it
+/// before the gain, with or without the wrap: the plain law does not take it as it is (a unit
+/// gain would then return the error itself), and the state stays finite.
+#[test]
+fn an_error_beyond_the_term_bound_is_bounded() {
+    let big = f32::MAX / 8.0;
+    for wrap_error in [false, true] {
+        let c = PidConfig {
+            kp: 1.0,
+            wrap_error,
+            ..PidConfig::default()
+        };
+        for (setpoint, measurement) in [(1e38, 0.0), (f32::MAX, -f32::MAX), (-1e38, 0.0)] {
+            let mut pid = Pid::new(c).unwrap();
+            let input = PidInput {
+                setpoint,
+                measurement,
+                rate: 0.0,
+                feed_forward: 0.0,
+                dt_s: 0.01,
+            };
+            let u = pid.update(&input).unwrap();
+            let want = if wrap_error {
+                quad_dynamics::wrap_angle(big.copysign(setpoint))
+            } else {
+                big.copysign(setpoint)
+            };
+            assert_eq!(u, want, "{setpoint} - {measurement}, wrap {wrap_error}");
+            assert!(pid.integral().is_finite());
+        }
+    }
+}

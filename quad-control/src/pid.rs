@@ -448,7 +448,8 @@ impl Pid {
     /// `f32::MAX / 8` so that sums of them stay finite, and it always stores.
     fn law<const BOUND: bool>(&mut self, input: &PidInput) -> Option<f32> {
         let b = |x: f32| if BOUND { bounded(x) } else { x };
-        if !BOUND && !((input.setpoint - input.measurement).abs() <= BIG) {
+        // The inputs are finite, so the difference is finite or infinite, never NaN.
+        if !BOUND && (input.setpoint - input.measurement).abs() > BIG {
             return None;
         }
         let c = &self.config;

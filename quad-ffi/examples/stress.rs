@@ -11,8 +11,8 @@
 //! cargo run --release -p quad-ffi --example stress -- [CALLS] [SEED]
 //! ```
 //! Defaults: 10^7 calls, seed 1. Recovery is checked with a valid sample alone and then with a
-//! valid position fix (after an absurd fix too). Prints the count and the statuses seen; exits non-zero on the
-//! first violation, naming the call and the seed.
+//! valid position fix (after an absurd fix too). Prints the count and the statuses seen; exits
+//! non-zero on the first violation, naming the call and the seed.
 #![allow(unsafe_code, reason = "the stress run calls the C ABI")]
 
 use std::process::ExitCode;

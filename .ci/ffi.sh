@@ -62,11 +62,13 @@ else
         echo "all installed"
     fi
 fi
-# -Zbuild-std=core (the armel targets) needs the standard library's source for nightly.
-rustup component list --toolchain nightly --installed | grep -q '^rust-src' \
-    || rustup component add --toolchain nightly rust-src
+# -Zbuild-std=core (the armel targets) needs the standard library's source, for the nightly that
+# quad-ffi/nightly-toolchain pins (firmware.sh and the fuzz run use it; rustup only checks when it
+# is installed already).
+NIGHTLY=$(cat quad-ffi/nightly-toolchain)
+rustup toolchain install "$NIGHTLY" --profile minimal --component rust-src
 /usr/bin/rustc --version
-rustc +nightly --version
+rustc "+$NIGHTLY" --version
 arm-linux-gnueabi-gcc --version | head -n 1
 arm-linux-gnueabihf-gcc --version | head -n 1
 qemu-arm --version | head -n 1
@@ -227,15 +229,15 @@ fi
 
 step "fuzz: the exported step under libFuzzer for ${FUZZ_SECONDS} s"
 if ((FUZZ_SECONDS > 0)); then
-    if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+    if ! cargo "+$NIGHTLY" fuzz --version >/dev/null 2>&1; then
         cargo +stable install --locked cargo-fuzz
     fi
-    cargo +nightly fuzz --version
+    cargo "+$NIGHTLY" fuzz --version
     (
         cd quad-ffi
-        CARGO_TARGET_DIR=$FUZZ_TARGET_DIR cargo +nightly fuzz build step
+        CARGO_TARGET_DIR=$FUZZ_TARGET_DIR cargo "+$NIGHTLY" fuzz build step
         mkdir -p "$FUZZ_TARGET_DIR/corpus/step"
-        CARGO_TARGET_DIR=$FUZZ_TARGET_DIR cargo +nightly fuzz run step \
+        CARGO_TARGET_DIR=$FUZZ_TARGET_DIR cargo "+$NIGHTLY" fuzz run step \
             "$FUZZ_TARGET_DIR/corpus/step" -- -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 \
             2>"$FUZZ_TARGET_DIR/fuzz.log" || { tail -n 40 "$FUZZ_TARGET_DIR/fuzz.log"; exit 1; }
     ) || die "the fuzz target failed"

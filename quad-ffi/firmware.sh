@@ -30,14 +30,20 @@
 # No unwind tables (-C force-unwind-tables=no): nothing unwinds, and the tables would name
 # libgcc's unwinder personality routines (__aeabi_unwind_cpp_pr*).
 #
-# Environment: CARGO_TARGET_DIR (default target/; the build goes to its firmware-DRONE/), and
-# QUAD_FFI_EXTRA_RUSTFLAGS (appended to the target's rustflags).
+# The nightly toolchain of the armel builds is pinned in quad-ffi/nightly-toolchain (install it
+# with `rustup toolchain install $(cat quad-ffi/nightly-toolchain) --profile minimal --component
+# rust-src`): a later nightly's compiler_builtins no longer assembles in Thumb mode for ARMv5TE.
+#
+# Environment: CARGO_TARGET_DIR (default target/; the build goes to its firmware-DRONE/),
+# QUAD_FFI_EXTRA_RUSTFLAGS (appended to the target's rustflags), and QUAD_NIGHTLY (another
+# nightly toolchain than the pinned one, at your own risk).
 set -euo pipefail
 [[ $# == 2 ]] || { echo "usage: bash quad-ffi/firmware.sh ardrone1|ardrone2|armhf|host OUT_DIR" >&2; exit 2; }
 drone=$1
 out_dir=$2
 cd "$(dirname "$0")/.."
 root=$PWD
+nightly=${QUAD_NIGHTLY:-$(cat quad-ffi/nightly-toolchain)}
 build_dir=${CARGO_TARGET_DIR:-$root/target}/firmware-$drone
 extra=${QUAD_FFI_EXTRA_RUSTFLAGS:-}
 cargo=(cargo)
@@ -47,7 +53,7 @@ libgcc_helpers=0
 case $drone in
 ardrone1)
     target=armv5te-unknown-linux-gnueabi
-    cargo=(cargo +nightly)
+    cargo=(cargo "+$nightly")
     build_std=(-Zbuild-std=core)
     flags="-C target-feature=+thumb-mode -C force-unwind-tables=no"
     profile=firmware-armv5
@@ -55,7 +61,7 @@ ardrone1)
     ;;
 ardrone2)
     target=armv7-unknown-linux-gnueabi
-    cargo=(cargo +nightly)
+    cargo=(cargo "+$nightly")
     build_std=(-Zbuild-std=core)
     flags="-C target-feature=-soft-float,+vfp3,+thumb-mode -C force-unwind-tables=no"
     ;;

@@ -25,7 +25,7 @@ use quad_sim::sim::{
 };
 
 fn main() -> ExitCode {
-    let mut out = target_dir().join("custom_scenario");
+    let mut out = quad_sim::sim::example_target_dir().join("custom_scenario");
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match (a.as_str(), args.next()) {
@@ -140,18 +140,4 @@ fn main() -> ExitCode {
         }
     }
     ExitCode::SUCCESS
-}
-
-/// Cargo's target directory: where this example's binary lies (`<target>/<profile>/examples/`),
-/// so that `CARGO_TARGET_DIR` is honoured; else `$CARGO_TARGET_DIR`, else `target/`.
-fn target_dir() -> PathBuf {
-    let from_exe = std::env::current_exe().ok().and_then(|exe| {
-        let examples = exe.parent()?;
-        (examples.file_name()? == "examples")
-            .then(|| examples.parent()?.parent().map(PathBuf::from))
-            .flatten()
-    });
-    from_exe
-        .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from))
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"))
 }

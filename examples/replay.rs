@@ -12,8 +12,6 @@
 //! Output: `replay/replay.html` (open it in any browser, offline) and `replay/replay.gif` in
 //! Cargo's target directory (`target/`, or `$CARGO_TARGET_DIR` when that is set). The CSV format is described in `quad_sim::replay` (`read_csv`).
 
-use std::path::PathBuf;
-
 use quad_sim::replay::{
     FlightLog, FlightSample, GifOptions, ReplayOptions, read_csv_file, write_gif, write_html,
 };
@@ -129,7 +127,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
         args.iter().map(read_csv_file).collect::<Result<_, _>>()?
     };
     let refs: Vec<&FlightLog> = flights.iter().collect();
-    let out = target_dir().join("replay");
+    let out = quad_sim::sim::example_target_dir().join("replay");
     let options = ReplayOptions {
         title: "quad flight replay".into(),
         ..ReplayOptions::default()
@@ -153,18 +151,4 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
     println!("wrote {}", html.display());
     println!("wrote {} ({frames} frames)", gif.display());
     Ok(())
-}
-
-/// Cargo's target directory: where this example's binary lies (`<target>/<profile>/examples/`),
-/// so that `CARGO_TARGET_DIR` is honoured; else `$CARGO_TARGET_DIR`, else `target/`.
-fn target_dir() -> PathBuf {
-    let from_exe = std::env::current_exe().ok().and_then(|exe| {
-        let examples = exe.parent()?;
-        (examples.file_name()? == "examples")
-            .then(|| examples.parent()?.parent().map(PathBuf::from))
-            .flatten()
-    });
-    from_exe
-        .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from))
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"))
 }

@@ -28,7 +28,7 @@ use quad_sim::sim::{local_step_metrics, mode_name, tracking_error};
 
 fn main() -> ExitCode {
     let mut options = ThesisOptions {
-        out_dir: target_dir().join("thesis"),
+        out_dir: quad_sim::sim::example_target_dir().join("thesis"),
         ..ThesisOptions::default()
     };
     let mut scenario_file: Option<PathBuf> = None;
@@ -89,21 +89,6 @@ fn main() -> ExitCode {
         start.elapsed().as_secs_f64()
     );
     ExitCode::SUCCESS
-}
-
-/// Cargo's target directory: where this example's binary lies (`<target>/<profile>/examples/`),
-/// so that `CARGO_TARGET_DIR` and `build.target-dir` are honoured whichever way they were set;
-/// else `$CARGO_TARGET_DIR`, else `target/` of the source tree.
-fn target_dir() -> PathBuf {
-    let from_exe = std::env::current_exe().ok().and_then(|exe| {
-        let examples = exe.parent()?;
-        (examples.file_name()? == "examples")
-            .then(|| examples.parent()?.parent().map(PathBuf::from))
-            .flatten()
-    });
-    from_exe
-        .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from))
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"))
 }
 
 /// Fly one scenario file, write its CSV, print how it went.

@@ -42,6 +42,7 @@ mod plot;
 mod record;
 mod scenario;
 mod summary;
+mod target_dir;
 
 pub use bank::BankConfig;
 pub use config::{BodyDrag, ConfigError, DivergenceLimits, Mode, SimConfig};
@@ -65,3 +66,4 @@ pub use scenario::{
     LocalStep, MetricsWindow, Reference, Scenario, Setpoint, Waypoint,
 };
 pub use summary::{Claim, Status, Summary, SummaryRow};
+pub use target_dir::example_target_dir;

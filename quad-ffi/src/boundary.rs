@@ -8,8 +8,8 @@
 //!   nothing defines, so a panic the optimiser cannot remove fails the link of the C program.
 //!   The firmware therefore cannot panic, and needs no boundary.
 
-/// Runs `$body` (a block evaluating to the function's return value; `return` inside it returns
-/// from the function) behind the panic boundary. In the std build a caught panic yields
+/// Runs `$body` (a block; `return` inside it ends the body with that value, as the body runs
+/// as a closure in both builds) behind the panic boundary. In the std build a caught panic yields
 /// `$on_panic` (default `QUAD_STATUS_INTERNAL`); the no_std build cannot panic.
 macro_rules! ffi_boundary {
     (on_panic: $on_panic:expr, $body:block) => {{

@@ -135,38 +135,8 @@ fn status_of(e: &FlightError) -> QuadStatus {
     }
 }
 
-/// One step on a live controller, inputs already read (None: a NULL pointer).
-fn run(
-    c: &mut QuadController,
-    sample: Option<ImuSample>,
-    command: Option<Command>,
-    fix: Option<PositionFix>,
-) -> (QuadStatus, QuadOutput) {
-    if c.poisoned {
-        return (QuadStatus::Internal, QuadOutput::OFF);
-    }
-    let (Some(sample), Some(command)) = (sample, command) else {
-        return (QuadStatus::NullPointer, count_rejected(&mut c.fc));
-    };
-    if !command.targets_finite {
-        return (QuadStatus::InvalidSetpoint, count_rejected(&mut c.fc));
-    }
-    match c.fc.step(&sample, &command.setpoints, fix.as_ref()) {
-        Ok(out) => {
-            let status = if out.fix_rejected {
-                QuadStatus::FixRejected
-            } else if out.setpoint_clamped {
-                QuadStatus::SetpointClamped
-            } else {
-                QuadStatus::Ok
-            };
-            (status, QuadOutput::of(&out))
-        }
-        Err(rejected) => (status_of(&rejected.error), QuadOutput::of(&rejected.output)),
-    }
-}
-
-/// The one body of both exported steps: NULL checks, the panic boundary, `*out`.
+/// The one body of both exported steps: the NULL checks, the panic boundary around the
+/// FlightController's step, the status, `*out`.
 ///
 /// # Safety
 /// The contract of `quad_controller_step`.
@@ -197,14 +167,32 @@ where
             (QuadStatus::Internal, QuadOutput::OFF)
         },
         {
+            if c.poisoned {
+                return (QuadStatus::Internal, QuadOutput::OFF);
+            }
             // SAFETY: each NULL or readable and aligned (the caller's contract); read by value.
             let (sample, setpoint, fix) = unsafe { (sample.as_ref(), setpoint.as_ref(), fix.as_ref()) };
-            run(
-                c,
-                sample.map(|s| (*s).into()),
-                setpoint.map(|p| (*p).into()),
-                fix.map(|f| (*f).into()),
-            )
+            let (Some(sample), Some(setpoint)) = (sample, setpoint) else {
+                return (QuadStatus::NullPointer, count_rejected(&mut c.fc));
+            };
+            let command: Command = (*setpoint).into();
+            if !command.targets_finite {
+                return (QuadStatus::InvalidSetpoint, count_rejected(&mut c.fc));
+            }
+            let fix = fix.map(|f| PositionFix::from(*f));
+            match c.fc.step(&(*sample).into(), &command.setpoints, fix.as_ref()) {
+                Ok(out) => {
+                    let status = if out.fix_rejected {
+                        QuadStatus::FixRejected
+                    } else if out.setpoint_clamped {
+                        QuadStatus::SetpointClamped
+                    } else {
+                        QuadStatus::Ok
+                    };
+                    (status, QuadOutput::of(&out))
+                }
+                Err(rejected) => (status_of(&rejected.error), QuadOutput::of(&rejected.output)),
+            }
         }
     );
     // SAFETY: as above.

@@ -21,7 +21,7 @@ pub use io::{
 
 use estimation::Estimation;
 use output::MotorOutput;
-use supervisor::{Command, Mode, Supervisor};
+use supervisor::{Command, Mode, Plan, Supervisor};
 
 use crate::local::LocalSetpoint;
 use crate::mixer::ChannelLimits;
@@ -207,14 +207,49 @@ impl FlightController {
         setpoints: &SetPoints,
         fix: Option<&PositionFix>,
     ) -> Result<FlightOutput, Rejected> {
-        match self.try_step(sample, setpoints, fix) {
-            Ok(fix_rejected) => {
-                self.rejected = 0;
-                let clamped = self.supervisor.clamps(setpoints);
-                Ok(self.output_with(fix_rejected, clamped))
+        // Every check first: a refused sample changes nothing but the rejection count.
+        let plausible = match io::check_sample(sample, setpoints, fix, self.dt_min_s, self.dt_max_s)
+        {
+            Ok(plausible) => plausible,
+            Err(error) => return Err(self.rejection(error)),
+        };
+        let fix_use = match self.estimation.update(sample, plausible) {
+            Ok(fix_use) => fix_use,
+            Err(error) => return Err(self.rejection(error)),
+        };
+        let est = self.estimation.estimate();
+        let dt = sample.dt_s;
+        let k = self.loops.tilt_for_share(self.estimation.vertical_share());
+        match self
+            .supervisor
+            .plan(&mut self.loops, setpoints, est, fix_use.dt_s, dt, k)
+        {
+            Plan::Stop { latched } => self.enter_motors_off(latched),
+            Plan::Fly {
+                setpoints: flown,
+                position_dt_s,
+                thrust,
+            } => {
+                let out = match self.loops.fly(&flown, est, position_dt_s, dt, k, thrust) {
+                    Ok(out) => out,
+                    Err(error) => return Err(self.rejection(error)),
+                };
+                if let Err(error) = self
+                    .supervisor
+                    .flown(&mut self.loops, &out, thrust, est, dt)
+                {
+                    return Err(self.rejection(error));
+                }
+                self.command = Command {
+                    motor_speed_rad_s: out.mix.motors,
+                    limits: out.mix.limits,
+                    reference: out.reference,
+                };
             }
-            Err(error) => Err(self.rejection(error)),
         }
+        self.rejected = 0;
+        let fix_rejected = fix_use.rejected || (fix.is_some() && plausible.is_none());
+        Ok(self.output_with(fix_rejected, self.supervisor.clamps(setpoints)))
     }
 
     /// Counts a sample that never reached the controller (a NULL pointer or a caught panic at
@@ -239,30 +274,6 @@ impl FlightController {
             error,
             output: self.output(),
         }
-    }
-
-    /// Every check first, then the stages; returns whether a fix was refused.
-    fn try_step(
-        &mut self,
-        s: &ImuSample,
-        sp: &SetPoints,
-        fix: Option<&PositionFix>,
-    ) -> Result<bool, FlightError> {
-        let plausible = io::check_sample(s, sp, fix, self.dt_min_s, self.dt_max_s)?;
-        let fix_use = self.estimation.update(s, plausible)?;
-        let est = self.estimation.estimate();
-        let k = self.loops.tilt_for_share(self.estimation.vertical_share());
-        match self
-            .supervisor
-            .fly(&mut self.loops, sp, est, fix_use.dt_s, s.dt_s, k)?
-        {
-            Some(command) => self.command = command,
-            None => {
-                let latched = matches!(self.supervisor.mode, Mode::MotorsOff { latched: true });
-                self.enter_motors_off(latched);
-            }
-        }
-        Ok(fix_use.rejected || (fix.is_some() && plausible.is_none()))
     }
 
     /// The limits of the last closed-loop step.

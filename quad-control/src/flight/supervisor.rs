@@ -8,7 +8,7 @@
 use num_traits::Float;
 
 use super::config::FlightConfig;
-use super::control::FlightLoops;
+use super::control::{FlightLoops, LoopOutput};
 use super::io::{Estimate, FlightError, FlightMode, SetPoints};
 use crate::local::LocalSetpoint;
 use crate::mixer::{ChannelCommand, ChannelLimits};
@@ -42,6 +42,20 @@ impl Mode {
             Mode::Failsafe { .. } => FlightMode::Failsafe,
         }
     }
+}
+
+/// What the supervisor has the loops do in one accepted sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Plan {
+    /// The motors stop (the mode is motors off, `latched` after a failsafe).
+    Stop { latched: bool },
+    /// The loops fly these set points; `thrust` is the take-off ramp's thrust channel, flown
+    /// instead of the height loop's.
+    Fly {
+        setpoints: SetPoints,
+        position_dt_s: Option<f32>,
+        thrust: Option<f32>,
+    },
 }
 
 /// What a mode commands the motors, for one step.
@@ -158,11 +172,12 @@ impl Supervisor {
         )
     }
 
-    /// One accepted sample: the mode's transition and what the loops fly (checked inputs; `k`
-    /// the estimate's tilt factor, `position_dt_s` the time since the previous fix when this
-    /// sample brought one). `None`: the motors are to stop (the mode is now motors off).
+    /// One accepted sample: the mode's transition and what the loops are to fly (checked
+    /// inputs; `k` the estimate's tilt factor, `position_dt_s` the time since the previous fix
+    /// when this sample brought one). [`Plan::Stop`]: the mode is now motors off. Starting a
+    /// take-off resets the loops; after they flew the plan, [`Supervisor::flown`] ends it.
     #[inline]
-    pub(super) fn fly(
+    pub(super) fn plan(
         &mut self,
         loops: &mut FlightLoops,
         sp: &SetPoints,
@@ -170,14 +185,13 @@ impl Supervisor {
         position_dt_s: Option<f32>,
         dt: f32,
         k: f32,
-    ) -> Result<Option<Command>, FlightError> {
+    ) -> Plan {
         let wants_flight = sp.height_m > 0.0;
         if let Mode::MotorsOff { latched } = self.mode {
             if !wants_flight || latched {
-                self.mode = Mode::MotorsOff {
-                    latched: latched && wants_flight,
-                };
-                return Ok(None);
+                let latched = latched && wants_flight;
+                self.mode = Mode::MotorsOff { latched };
+                return Plan::Stop { latched };
             }
             self.mode = Mode::TakeOff { ramp: 0.0 };
             loops.reset();
@@ -194,33 +208,20 @@ impl Supervisor {
             Mode::TakeOff { ramp } => {
                 if !wants_flight {
                     self.mode = Mode::MotorsOff { latched: false };
-                    return Ok(None);
+                    return Plan::Stop { latched: false };
                 }
                 let ramp = (ramp + dt / self.takeoff_ramp_s).min(1.0);
+                self.mode = Mode::TakeOff { ramp };
                 let start = self.spin_up_speed_rad_s;
                 let w = start + (loops.hover_speed_rad_s() - start) * ramp;
                 // The attitude loops run; the thrust channel is the ramp, and the height loop
                 // is held at the estimate, so that at the end it takes over the ramp's value
                 // without a jump.
-                let thrust = loops.thrust_channel_for_speed(w) * k;
-                let lsp = self.loop_setpoints(sp, est.height_m);
-                let out = loops.fly(&lsp, est, None, dt, k, Some(thrust))?;
-                self.mode = Mode::TakeOff { ramp };
-                if ramp >= 1.0 {
-                    let channels = ChannelCommand {
-                        thrust,
-                        ..out.mix.achieved
-                    };
-                    loops.handover(&channels, &out.reference, est, dt)?;
-                    self.mode = Mode::Flying {
-                        height_ref_m: est.height_m,
-                    };
+                Plan::Fly {
+                    setpoints: self.loop_setpoints(sp, est.height_m),
+                    position_dt_s: None,
+                    thrust: Some(loops.thrust_channel_for_speed(w) * k),
                 }
-                Ok(Some(Command {
-                    motor_speed_rad_s: out.mix.motors,
-                    limits: out.mix.limits,
-                    reference: out.reference,
-                }))
             }
             Mode::Flying { height_ref_m }
             | Mode::Landing {
@@ -228,38 +229,63 @@ impl Supervisor {
                 latched: false,
             } if wants_flight => {
                 // The position loop runs only when the step started in flight.
-                let lsp = self.loop_setpoints(sp, self.slew(height_ref_m, target, dt));
+                let setpoints = self.loop_setpoints(sp, self.slew(height_ref_m, target, dt));
                 self.mode = Mode::Flying {
-                    height_ref_m: lsp.height_m,
+                    height_ref_m: setpoints.height_m,
                 };
-                let out = loops.fly(&lsp, est, position_dt_s, dt, k, None)?;
-                Ok(Some(Command {
-                    motor_speed_rad_s: out.mix.motors,
-                    limits: out.mix.limits,
-                    reference: out.reference,
-                }))
+                Plan::Fly {
+                    setpoints,
+                    position_dt_s,
+                    thrust: None,
+                }
             }
             Mode::Flying { height_ref_m } | Mode::Landing { height_ref_m, .. } => {
                 let latched = matches!(self.mode, Mode::Landing { latched: true, .. });
-                let lsp = self.loop_setpoints(sp, self.slew(height_ref_m, 0.0, dt));
                 if est.height_m < self.landing_cutoff_m {
                     self.mode = Mode::MotorsOff { latched };
-                    return Ok(None);
+                    return Plan::Stop { latched };
                 }
-                let out = loops.fly(&lsp, est, position_dt_s, dt, k, None)?;
+                let setpoints = self.loop_setpoints(sp, self.slew(height_ref_m, 0.0, dt));
                 self.mode = Mode::Landing {
-                    height_ref_m: lsp.height_m,
+                    height_ref_m: setpoints.height_m,
                     latched,
                 };
-                Ok(Some(Command {
-                    motor_speed_rad_s: out.mix.motors,
-                    limits: out.mix.limits,
-                    reference: out.reference,
-                }))
+                Plan::Fly {
+                    setpoints,
+                    position_dt_s,
+                    thrust: None,
+                }
             }
             // Handled above.
-            Mode::MotorsOff { .. } | Mode::Failsafe { .. } => Ok(None),
+            Mode::MotorsOff { latched } => Plan::Stop { latched },
+            Mode::Failsafe { .. } => Plan::Stop { latched: true },
         }
+    }
+
+    /// After the loops flew a [`Plan::Fly`] (`out`, with the `thrust` it gave): the end of the
+    /// take-off ramp hands the loops over to closed-loop flight without a jump.
+    #[inline]
+    pub(super) fn flown(
+        &mut self,
+        loops: &mut FlightLoops,
+        out: &LoopOutput,
+        thrust: Option<f32>,
+        est: &Estimate,
+        dt: f32,
+    ) -> Result<(), FlightError> {
+        if let (Mode::TakeOff { ramp }, Some(thrust)) = (self.mode, thrust)
+            && ramp >= 1.0
+        {
+            let channels = ChannelCommand {
+                thrust,
+                ..out.mix.achieved
+            };
+            loops.handover(&channels, &out.reference, est, dt)?;
+            self.mode = Mode::Flying {
+                height_ref_m: est.height_m,
+            };
+        }
+        Ok(())
     }
 
     /// A rejected sample, `rejected` in a row so far, while the motors run: the failsafe starts

@@ -10,6 +10,7 @@ use core::fmt;
 use num_traits::Float;
 
 use crate::pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidError, PidInput};
+use crate::trajectory::TrajectorySample;
 use crate::util::{all_finite, clamp_ordered};
 
 /// Configuration of the [`GlobalController`].
@@ -244,6 +245,8 @@ impl GlobalController {
     }
 
     /// One position-loop period: set point (earth x, y in m), estimate, yaw (rad), period (s).
+    /// The set point is held still: [`GlobalController::track`] with zero velocity and
+    /// acceleration, the same result bit for bit.
     ///
     /// # Errors
     /// [`GlobalError::NonFiniteInput`] or [`GlobalError::Pid`]; nothing changed.
@@ -255,7 +258,58 @@ impl GlobalController {
         yaw_rad: f32,
         dt_s: f32,
     ) -> Result<TiltReference, GlobalError> {
-        if !all_finite(&[
+        let still = TrajectorySample {
+            position_m: [x_ref_m, y_ref_m, 0.0],
+            ..TrajectorySample::default()
+        };
+        self.track(&still, estimate, yaw_rad, dt_s)
+    }
+
+    /// One position-loop period tracking a moving reference (earth frame; its x and y used,
+    /// its height and yaw are the local loop's): with feed-forward, so that a reference moving
+    /// at constant velocity is followed without the lag `kd v / kp` of [`update`](Self::update).
+    ///
+    /// ```text
+    /// a_x = kp (x_ref - x) + ki int(...) + kd (vx_ref - vx) + ax_ref        (and y alike)
+    /// ```
+    ///
+    /// The derivative term acts on the velocity error: each PID's measured rate is
+    /// `vx - vx_ref` (the derivative mode of [`GlobalConfig::ardrone`],
+    /// [`DerivativeMode::MeasuredRate`]; [`DerivativeMode::OnError`] sees the reference's
+    /// velocity through the position error instead, [`DerivativeMode::OnMeasurement`] not at
+    /// all), and the reference's acceleration is the feed-forward. The acceleration then becomes tilt references as in `update`, exact at any
+    /// yaw for a height-holding thrust.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_control::{GlobalConfig, GlobalController, PositionEstimate, TrajectorySample};
+    /// let mut c = GlobalController::new(GlobalConfig::ardrone()).unwrap();
+    /// // On the reference, moving with it at 1 m/s along x: no correction, no tilt.
+    /// let reference = TrajectorySample { velocity_m_s: [1.0, 0.0, 0.0], ..Default::default() };
+    /// let est = PositionEstimate { vx_m_s: 1.0, ..Default::default() };
+    /// let r = c.track(&reference, &est, 0.0, 0.005).unwrap();
+    /// assert_relative_eq!(r.pitch_rad, 0.0);
+    /// // Its acceleration of 1 m/s^2 along x becomes the pitch that gives it: atan(1 / g).
+    /// let reference = TrajectorySample { acceleration_m_s2: [1.0, 0.0, 0.0], ..reference };
+    /// let r = c.track(&reference, &est, 0.0, 0.005).unwrap();
+    /// assert_relative_eq!(r.pitch_rad, (1.0f32 / 9.81).atan(), max_relative = 1e-6);
+    /// ```
+    ///
+    /// # Errors
+    /// [`GlobalError::NonFiniteInput`] (any input used, the reference's x and y position,
+    /// velocity and acceleration included) or [`GlobalError::Pid`]; nothing changed.
+    pub fn track(
+        &mut self,
+        reference: &TrajectorySample,
+        estimate: &PositionEstimate,
+        yaw_rad: f32,
+        dt_s: f32,
+    ) -> Result<TiltReference, GlobalError> {
+        let [x_ref_m, y_ref_m, _] = reference.position_m;
+        let [vx_ref, vy_ref, _] = reference.velocity_m_s;
+        let [ax_ref, ay_ref, _] = reference.acceleration_m_s2;
+        if !(all_finite(&[
             x_ref_m,
             y_ref_m,
             estimate.x_m,
@@ -263,23 +317,34 @@ impl GlobalController {
             estimate.vx_m_s,
             estimate.vy_m_s,
             yaw_rad,
-        ]) {
+        ]) && all_finite(&[vx_ref, vy_ref, ax_ref, ay_ref]))
+        {
             return Err(GlobalError::NonFiniteInput);
         }
-        let input = |sp: f32, m: f32, v: f32| PidInput {
+        let input = |sp: f32, m: f32, v: f32, a_ref: f32| PidInput {
             setpoint: sp,
             measurement: m,
             rate: v,
-            feed_forward: 0.0,
+            feed_forward: a_ref,
             dt_s,
         };
         // Update copies first, so that an error of the second leaves both unchanged.
         let (mut px, mut py) = (self.x, self.y);
         let ax = px
-            .update(&input(x_ref_m, estimate.x_m, estimate.vx_m_s))
+            .update(&input(
+                x_ref_m,
+                estimate.x_m,
+                estimate.vx_m_s - vx_ref,
+                ax_ref,
+            ))
             .map_err(GlobalError::Pid)?;
         let ay = py
-            .update(&input(y_ref_m, estimate.y_m, estimate.vy_m_s))
+            .update(&input(
+                y_ref_m,
+                estimate.y_m,
+                estimate.vy_m_s - vy_ref,
+                ay_ref,
+            ))
             .map_err(GlobalError::Pid)?;
 
         let (s, c) = yaw_rad.sin_cos();
@@ -301,5 +366,89 @@ impl GlobalController {
             roll_rad: roll,
             pitch_rad: pitch,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::{Circle, Trajectory};
+
+    /// The position loop on an ideal plant (the tilt gives `a = g tan` at once: the attitude
+    /// loop and the filters are the flight tests' business), flying `reference` for `t_end`
+    /// seconds at 200 Hz; returns the largest position error over the last lap-sized stretch.
+    fn worst_error(feed_forward: bool, reference: &impl Trajectory, t_end: f32) -> f32 {
+        let mut c = GlobalController::new(GlobalConfig::ardrone()).unwrap();
+        let dt = 0.005;
+        let start = reference.sample(0.0).unwrap();
+        let (mut p, mut v) = ([start.position_m[0], start.position_m[1]], [0.0f32; 2]);
+        let mut worst = 0.0f32;
+        let steps = (t_end / dt) as usize;
+        for k in 0..steps {
+            let r = reference.sample(k as f32 * dt).unwrap();
+            let est = PositionEstimate {
+                x_m: p[0],
+                y_m: p[1],
+                vx_m_s: v[0],
+                vy_m_s: v[1],
+            };
+            let tilt = if feed_forward {
+                c.track(&r, &est, 0.0, dt).unwrap()
+            } else {
+                c.update(r.position_m[0], r.position_m[1], &est, 0.0, dt)
+                    .unwrap()
+            };
+            // Yaw 0: pitch accelerates toward +x, roll toward -y (tilt-compensated thrust).
+            let a = [
+                9.81 * tilt.pitch_rad.tan(),
+                -9.81 * tilt.roll_rad.tan() / tilt.pitch_rad.cos(),
+            ];
+            for i in 0..2 {
+                v[i] += a[i] * dt;
+                p[i] += v[i] * dt;
+            }
+            if k > steps / 2 {
+                let e = (p[0] - r.position_m[0]).hypot(p[1] - r.position_m[1]);
+                worst = worst.max(e);
+            }
+        }
+        worst
+    }
+
+    /// The thesis circle (1 m in 20 s): without feed-forward the loop lags by about
+    /// `kd v / kp` (2.8 * 0.31 / 3.06 = 0.29 m, less the integral's share); with it the error
+    /// is that of the Euler integration and the PIDs' one-sample delay, millimetres.
+    #[test]
+    fn feed_forward_removes_the_lag_on_the_circle() {
+        let circle = Circle::new([0.0, 0.0, 1.0], 1.0, 20.0, 0.0, 0.0).unwrap();
+        let lagging = worst_error(false, &circle, 60.0);
+        let tracking = worst_error(true, &circle, 60.0);
+        assert!(lagging > 0.1, "without feed-forward: {lagging} m");
+        assert!(tracking < 0.01, "with feed-forward: {tracking} m");
+    }
+
+    /// `update` is `track` on a still reference, bit for bit.
+    #[test]
+    fn update_is_track_on_a_still_reference() {
+        let (mut a, mut b) = (
+            GlobalController::new(GlobalConfig::ardrone()).unwrap(),
+            GlobalController::new(GlobalConfig::ardrone()).unwrap(),
+        );
+        let est = PositionEstimate {
+            x_m: 0.3,
+            y_m: -0.2,
+            vx_m_s: 0.1,
+            vy_m_s: -0.05,
+        };
+        let still = TrajectorySample {
+            position_m: [1.0, 2.0, 0.0],
+            ..TrajectorySample::default()
+        };
+        for _ in 0..100 {
+            let ra = a.update(1.0, 2.0, &est, 0.4, 0.005).unwrap();
+            let rb = b.track(&still, &est, 0.4, 0.005).unwrap();
+            assert_eq!(ra, rb);
+        }
+        assert_eq!(a, b);
     }
 }

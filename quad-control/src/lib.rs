@@ -25,6 +25,7 @@ mod local;
 mod mixer;
 mod pid;
 mod throttle;
+mod trajectory;
 mod util;
 
 pub use allocation::PhysicalAllocator;
@@ -46,6 +47,9 @@ pub use quad_estimators::{
     PositionKalmanConfig,
 };
 pub use throttle::{tilt_compensation_speed, tilt_compensation_thrust};
+pub use trajectory::{
+    Circle, FigureEight, MinimumJerkPath, Trajectory, TrajectoryError, TrajectorySample, Waypoint,
+};
 
 pub use mixer::{
     ChannelCommand, ChannelLimits, MixError, MixOutput, MotorLimits, RpmMixer, mix_rpm, unmix_rpm,

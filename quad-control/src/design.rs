@@ -228,20 +228,20 @@ impl LocalConfig {
 }
 
 /// The vehicle numbers the design needs, in f32.
-struct Vehicle {
-    mass: f32,
-    gravity: f32,
-    inertia: [f32; 3],
-    arm: f32,
-    b: f32,
-    d: f32,
-    hover_speed: f32,
-    min_speed: f32,
-    max_speed: f32,
+pub(crate) struct Vehicle {
+    pub(crate) mass: f32,
+    pub(crate) gravity: f32,
+    pub(crate) inertia: [f32; 3],
+    pub(crate) arm: f32,
+    pub(crate) b: f32,
+    pub(crate) d: f32,
+    pub(crate) hover_speed: f32,
+    pub(crate) min_speed: f32,
+    pub(crate) max_speed: f32,
 }
 
 impl Vehicle {
-    fn of(p: &ArDrone) -> Result<Self, LocalError> {
+    pub(crate) fn of(p: &ArDrone) -> Result<Self, LocalError> {
         let bad = LocalError::InvalidConfig { field: "vehicle" };
         p.validate().map_err(|_| bad)?;
         let hover = p.hover().map_err(|_| bad)?;
@@ -270,7 +270,7 @@ impl Vehicle {
     }
 
     /// The thesis AR.Drone's numbers, written out (used only if the design could not run).
-    fn fallback() -> Self {
+    pub(crate) fn fallback() -> Self {
         Self {
             mass: 0.4305,
             gravity: 9.81,

@@ -20,6 +20,7 @@ extern crate std;
 mod allocation;
 mod design;
 mod flight;
+mod geometric;
 mod global;
 mod local;
 mod mixer;
@@ -34,6 +35,9 @@ pub use flight::{
     AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightError, FlightLoops,
     FlightMode, FlightOutput, ImuSample, LoopOutput, MAX_ACCEL_G, MAX_GYRO_RAD_S, MAX_HEIGHT_M,
     PWM_FULL_SCALE, PositionFilterKind, PositionFix, Rejected, SetPoints,
+};
+pub use geometric::{
+    GeometricConfig, GeometricController, GeometricError, GeometricOutput, RigidBodyState,
 };
 pub use global::{GlobalConfig, GlobalController, GlobalError, PositionEstimate, TiltReference};
 pub use local::{

@@ -20,9 +20,11 @@ extern crate std;
 mod angle_estimator;
 mod ardrone;
 mod complementary;
+mod drag_velocity;
 mod error;
 mod first_order;
 mod highpass;
+mod kalman2;
 mod kalman_angle;
 mod lowpass;
 mod pairs;
@@ -34,6 +36,9 @@ mod tilt;
 pub use angle_estimator::{AngleEstimator, AngleFilter};
 pub use ardrone::{ArDroneKalman, ArDroneKalmanConfig};
 pub use complementary::{AlphaComplementaryFilter, ComplementaryFilter};
+pub use drag_velocity::{
+    DragSample, DragVelocityConfig, DragVelocityFilter, WindPositionConfig, WindPositionFilter,
+};
 pub use error::{EstimatorError, MAX_ACCELERATION_M_S2, MAX_POSITION_FIX_M};
 pub use highpass::HighPassGyroIntegrator;
 pub use kalman_angle::{AngleBiasKalman, AngleBiasKalmanConfig, CovarianceUpdate};

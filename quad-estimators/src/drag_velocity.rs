@@ -17,7 +17,7 @@ use num_traits::Float;
 use crate::error::{
     EstimatorError, check_acceleration, check_dt, check_input, check_position_fix, check_positive,
 };
-use crate::kalman2::Kalman2;
+use crate::kalman::Kalman2;
 use crate::position_complementary::GRAVITY_M_S2;
 
 /// Largest rotor-speed sum accepted, rad/s (four rotors far beyond any motor's top speed).
@@ -261,13 +261,17 @@ impl DragVelocityFilter {
         let decay = (-k * dt).exp();
         let gain = if k * dt > 1e-6 { (1.0 - decay) / k } else { dt };
         let q_noise = [
-            c.velocity_process_std * c.velocity_process_std * dt,
-            c.bias_process_std * c.bias_process_std * dt,
+            [c.velocity_process_std * c.velocity_process_std * dt, 0.0],
+            [0.0, c.bias_process_std * c.bias_process_std * dt],
         ];
         let noise = c.accel_noise_std_m_s2 * c.accel_noise_std_m_s2;
         let mut next = self.axes;
         for (axis, kf) in next.iter_mut().enumerate() {
-            kf.predict(decay, 0.0, gain * forcing[axis], q_noise)?;
+            kf.predict(
+                [[decay, 0.0], [0.0, 1.0]],
+                [gain * forcing[axis], 0.0],
+                q_noise,
+            )?;
             kf.correct(s.accel_m_s2[axis], [-k, 1.0], noise)?;
         }
         self.axes = next;
@@ -426,12 +430,16 @@ impl WindPositionFilter {
         }
         let c = &self.config;
         let q = [
-            c.position_process_std * c.position_process_std * dt_s,
-            c.wind_process_std * c.wind_process_std * dt_s,
+            [c.position_process_std * c.position_process_std * dt_s, 0.0],
+            [0.0, c.wind_process_std * c.wind_process_std * dt_s],
         ];
         let mut next = self.axes;
         for (axis, kf) in next.iter_mut().enumerate() {
-            kf.predict(1.0, dt_s, air_velocity_m_s[axis] * dt_s, q)?;
+            kf.predict(
+                [[1.0, dt_s], [0.0, 1.0]],
+                [air_velocity_m_s[axis] * dt_s, 0.0],
+                q,
+            )?;
         }
         self.axes = next;
         Ok(self.position_m())

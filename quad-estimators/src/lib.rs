@@ -24,7 +24,7 @@ mod drag_velocity;
 mod error;
 mod first_order;
 mod highpass;
-mod kalman2;
+mod kalman;
 mod kalman_angle;
 mod lowpass;
 mod pairs;
@@ -32,6 +32,7 @@ mod position_complementary;
 mod position_kalman;
 mod regression;
 mod tilt;
+mod torque_attitude;
 
 pub use angle_estimator::{AngleEstimator, AngleFilter};
 pub use ardrone::{ArDroneKalman, ArDroneKalmanConfig};
@@ -50,6 +51,9 @@ pub use position_complementary::{
 pub use position_kalman::{CameraAxis, PositionKalman, PositionKalmanConfig};
 pub use regression::{REGRESSION_MAX_ABS_SAMPLE, RegressionDerivative, TimedRegressionDerivative};
 pub use tilt::AccelTilt;
+pub use torque_attitude::{
+    TorqueAttitudeComplementary, TorqueAttitudeConfig, TorqueAttitudeKalman, TorqueAttitudeSample,
+};
 
 /// Position and velocity on one earth axis: the output of the global filters.
 ///

@@ -36,4 +36,6 @@ pub use csv::{CsvError, read_csv, read_csv_file, write_csv, write_csv_file};
 pub use gif::{GifOptions, encode_gif, gif_frame_times, write_gif};
 pub use html::{CONTENT_SECURITY_POLICY, html_string, write_html};
 pub use log::{FlightLog, FlightSample, LogError};
-pub use scene::{FLIGHT_COLORS, MAX_FLIGHTS, OptionError, OrbitCamera, ReplayError, ReplayOptions};
+pub use scene::{
+    FLIGHT_COLORS, MAX_FLIGHTS, OptionError, OrbitCamera, Projection, ReplayError, ReplayOptions,
+};

@@ -3,7 +3,7 @@
 //! with the background are precomputed palette entries).
 
 use super::scene::{
-    FLIGHT_COLORS, OrbitCamera, ReplayOptions, body_to_earth, grid_extent, rotor_color,
+    FLIGHT_COLORS, OrbitCamera, Projection, ReplayOptions, body_to_earth, grid_extent, rotor_color,
     rotor_direction,
 };
 use super::{FlightLog, FlightSample};
@@ -224,24 +224,22 @@ fn glyph(c: char) -> [u8; 5] {
 }
 
 /// Projects with the frame's size.
-struct View<'a> {
-    camera: &'a OrbitCamera,
-    w: f64,
-    h: f64,
+struct View {
+    projection: Projection,
 }
 
-impl View<'_> {
+impl View {
     fn p(&self, p: [f64; 3]) -> Option<[f64; 3]> {
-        self.camera.project_with_depth(p, self.w, self.h)
+        self.projection.project_with_depth(p)
     }
     fn p2(&self, p: [f64; 3]) -> Option<[f64; 2]> {
-        self.camera.project(p, self.w, self.h)
+        self.projection.project(p)
     }
 }
 
 fn path(
     c: &mut Canvas,
-    v: &View<'_>,
+    v: &View,
     pts: &[Option<[f64; 3]>],
     width: f64,
     ink: u8,
@@ -257,14 +255,14 @@ fn path(
     }
 }
 
-fn polygon3(c: &mut Canvas, v: &View<'_>, pts: &[[f64; 3]], ink: u8) {
+fn polygon3(c: &mut Canvas, v: &View, pts: &[[f64; 3]], ink: u8) {
     let q: Option<Vec<[f64; 2]>> = pts.iter().map(|p| v.p2(*p)).collect();
     if let Some(q) = q {
         c.polygon(&q, ink);
     }
 }
 
-fn outline3(c: &mut Canvas, v: &View<'_>, pts: &[[f64; 3]], width: f64, ink: u8) {
+fn outline3(c: &mut Canvas, v: &View, pts: &[[f64; 3]], width: f64, ink: u8) {
     let mut closed: Vec<Option<[f64; 3]>> = pts.iter().copied().map(Some).collect();
     closed.push(pts.first().copied());
     path(c, v, &closed, width, ink, None);
@@ -291,7 +289,7 @@ pub(crate) const BODY_HALF_M: f64 = 0.06;
 /// Draws the drone of flight `i` in state `s`; returns its centre's pixel position.
 fn drone(
     c: &mut Canvas,
-    v: &View<'_>,
+    v: &View,
     i: usize,
     s: &FlightSample,
     opt: &ReplayOptions,
@@ -374,9 +372,7 @@ pub(crate) fn render(
 ) -> Canvas {
     let mut c = Canvas::new(width, height, ink::BACKGROUND);
     let v = View {
-        camera,
-        w: width as f64,
-        h: height as f64,
+        projection: camera.projection(width as f64, height as f64),
     };
     let g = grid_extent(flights);
     let (gx0, gx1, gy0, gy1) = (g[0] as f64, g[1] as f64, g[2] as f64, g[3] as f64);

@@ -173,31 +173,67 @@ impl OrbitCamera {
         [t[0] + d * ce * ca, t[1] + d * ce * sa, t[2] + d * se]
     }
 
+    /// The projection into a `width x height` pixel image, with everything that does not
+    /// depend on the point (the eye, the camera's axes, the focal length) computed once: a
+    /// frame projects thousands of points with the same camera.
+    pub fn projection(&self, width: f64, height: f64) -> Projection {
+        let eye = self.eye_m();
+        let forward = unit(sub(self.target_m, eye));
+        let right = unit(cross(forward, [0.0, 0.0, 1.0]));
+        Projection {
+            eye,
+            forward,
+            right,
+            up: cross(right, forward),
+            focal: 0.5 * height / (0.5 * self.fov_y_rad).tan(),
+            centre: [0.5 * width, 0.5 * height],
+        }
+    }
+
     /// Projects an earth-frame point (m) into a `width x height` pixel image; see the type docs
     /// for the formula. Returns `[x, y, depth]` with depth in m, or `None` when the point is
-    /// nearer than [`OrbitCamera::NEAR_M`] (or behind the eye).
+    /// nearer than [`OrbitCamera::NEAR_M`] (or behind the eye). For many points, take the
+    /// [`OrbitCamera::projection`] once.
     pub fn project_with_depth(&self, p: [f64; 3], width: f64, height: f64) -> Option<[f64; 3]> {
-        let eye = self.eye_m();
-        let f = unit(sub(self.target_m, eye));
-        let r = unit(cross(f, [0.0, 0.0, 1.0]));
-        let u = cross(r, f);
-        let v = sub(p, eye);
-        let depth = dot(v, f);
-        if depth.is_nan() || depth < Self::NEAR_M {
-            return None;
-        }
-        let focal = 0.5 * height / (0.5 * self.fov_y_rad).tan();
-        Some([
-            0.5 * width + focal * dot(v, r) / depth,
-            0.5 * height - focal * dot(v, u) / depth,
-            depth,
-        ])
+        self.projection(width, height).project_with_depth(p)
     }
 
     /// Projects an earth-frame point (m) to pixel `[x, y]`; `None` when it is too near or behind.
     pub fn project(&self, p: [f64; 3], width: f64, height: f64) -> Option<[f64; 2]> {
         self.project_with_depth(p, width, height)
             .map(|[x, y, _]| [x, y])
+    }
+}
+
+/// An [`OrbitCamera`]'s projection for one image size ([`OrbitCamera::projection`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projection {
+    eye: [f64; 3],
+    forward: [f64; 3],
+    right: [f64; 3],
+    up: [f64; 3],
+    focal: f64,
+    centre: [f64; 2],
+}
+
+impl Projection {
+    /// As [`OrbitCamera::project_with_depth`], the same result bit for bit.
+    pub fn project_with_depth(&self, p: [f64; 3]) -> Option<[f64; 3]> {
+        let v = sub(p, self.eye);
+        let depth = dot(v, self.forward);
+        if depth.is_nan() || depth < OrbitCamera::NEAR_M {
+            return None;
+        }
+        Some([
+            self.centre[0] + self.focal * dot(v, self.right) / depth,
+            self.centre[1] - self.focal * dot(v, self.up) / depth,
+            depth,
+        ])
+    }
+
+    /// As [`OrbitCamera::project`].
+    pub fn project(&self, p: [f64; 3]) -> Option<[f64; 2]> {
+        self.project_with_depth(p).map(|[x, y, _]| [x, y])
     }
 }
 

@@ -17,6 +17,7 @@ compile_error!(
 #[cfg(feature = "std")]
 extern crate std;
 
+mod air;
 mod euler_rates;
 mod model;
 mod motor;
@@ -25,6 +26,10 @@ mod rotation;
 mod rotor;
 mod state;
 
+pub use air::{
+    AIR_DENSITY_SEA_LEVEL_KG_M3, AeroWrench, AirResistance, AirResistanceError,
+    HOVER_LINEAR_DRAG_N_S_M, ROTOR_HEIGHT_ABOVE_CG_M,
+};
 pub use euler_rates::RollPitchTrig;
 pub use model::{Model, StepError};
 pub use motor::{GearRatio, MotorMap, MotorMapError, rad_s_from_rpm, rpm_from_rad_s};

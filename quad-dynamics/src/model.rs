@@ -5,10 +5,13 @@ use core::fmt;
 
 use nalgebra::{ComplexField, Quaternion, Vector3};
 
+use crate::air::AirResistance;
 use crate::params::{ArDrone, ParamsError};
 use crate::rotation::RotationError;
 use crate::rotor::{Allocation, Wrench};
 use crate::state::{EarthFrameDerivative, EarthFrameState, Input, State, StateDerivative};
+
+mod aero;
 
 /// Why a step was refused or failed. The state passed in is never modified.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,15 +51,23 @@ impl core::error::Error for StepError {}
 /// `docs/errata.md`), forces and torques in the body frame (x forward, y left, z up):
 ///
 /// ```text
-/// f^B       = (0, 0, F) + R^T (0, 0, -m g) - diag(c) V^B        (thrust, gravity, optional drag)
+/// V_a^B     = V^B - R^T W^E                                      (air-relative velocity, wind W^E)
+/// f^B       = (0, 0, F) + R^T (0, 0, -m g) - diag(c) V_a^B + F_a  (thrust, gravity, drag)
 /// dV^B/dt   = f^B / m - Omega x V^B                              (2.14)
-/// dOmega/dt = I^-1 (tau - Omega x (I Omega))                     (2.15)
+/// dOmega/dt = I^-1 (tau + M_a - Omega x (I Omega))               (2.15)
 /// dS^E/dt   = R V^B                                              (2.5)
 /// dq/dt     = q (0, Omega) / 2                                   (2.7, as a quaternion)
 /// domega_i/dt = (omega_cmd,i - omega_i) / tau_m                  (optional motor lag)
 /// ```
 ///
-/// where `R^T (0, 0, -m g) = m g (sin(theta), -cos(theta) sin(phi), -cos(theta) cos(phi))`.
+/// where `R^T (0, 0, -m g) = m g (sin(theta), -cos(theta) sin(phi), -cos(theta) cos(phi))`,
+/// `c` the optional linear drag ([`ArDrone::linear_drag_n_s_m`]) and `(F_a, M_a)` the rotor
+/// drag, flapping moment and body drag of [`AirResistance`] ([`Model::with_air_resistance`];
+/// none by default, the thesis' model).
+///
+/// Wind: the methods named `..._in_wind` take the wind velocity in the earth frame (m/s,
+/// z up) as a separate argument, held over the step like the input; the others fly in still
+/// air. Every drag term acts on the air-relative velocity `V_a`.
 ///
 /// # Example
 /// ```
@@ -72,6 +83,9 @@ impl core::error::Error for StepError {}
 pub struct Model {
     params: ArDrone,
     allocation: Allocation<f64>,
+    air: AirResistance,
+    /// `!air.is_zero()`: the aerodynamic terms are evaluated at all.
+    air_active: bool,
 }
 
 impl Model {
@@ -89,7 +103,12 @@ impl Model {
     /// ```
     pub fn new(params: ArDrone) -> Result<Self, ParamsError> {
         let allocation = params.allocation()?;
-        Ok(Self { params, allocation })
+        Ok(Self {
+            params,
+            allocation,
+            air: AirResistance::none(),
+            air_active: false,
+        })
     }
 
     /// The parameters.
@@ -124,7 +143,7 @@ impl Model {
     }
 
     /// The motor speeds that act on the body: the state's with a motor lag, else the command.
-    fn acting_speeds(&self, state: &State, commanded: &[f64; 4]) -> [f64; 4] {
+    pub(crate) fn acting_speeds(&self, state: &State, commanded: &[f64; 4]) -> [f64; 4] {
         if self.params.motor_time_constant_s.is_some() {
             state.motor_speed_rad_s
         } else {
@@ -182,7 +201,8 @@ impl Model {
 
     /// Specific force in the body frame, `(thrust + drag) / m` (what an ideal accelerometer at
     /// the centre of mass measures: acceleration minus gravity, resolved in the body frame),
-    /// m/s^2. Level hover reads `(0, 0, +g)`.
+    /// m/s^2, in still air ([`Model::specific_force_body_in_wind`] in wind). Level hover reads
+    /// `(0, 0, +g)`.
     ///
     /// # Example
     /// ```
@@ -194,13 +214,45 @@ impl Model {
     /// assert_relative_eq!(f.z, 9.81, max_relative = 1e-12);
     /// ```
     pub fn specific_force_body(&self, state: &State, input: &Input) -> Vector3<f64> {
+        self.specific_force_body_in_wind(state, input, &Vector3::zeros())
+    }
+
+    /// Specific force in the body frame (as [`Model::specific_force_body`]) in the wind
+    /// `wind_earth_m_s` (m/s, earth frame): thrust, linear drag and [`AirResistance`] force over
+    /// the mass, m/s^2. The rotor drag is what a correct accelerometer reads of the horizontal
+    /// motion (thesis 4.2): `-mu S v_x / m` on body x.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use nalgebra::Vector3;
+    /// use quad_dynamics::{AirResistance, ArDrone, Input, Model};
+    /// let air = AirResistance::ar_drone_estimate();
+    /// let m = Model::new(ArDrone::thesis()).unwrap().with_air_resistance(air).unwrap();
+    /// let mut s = m.hover_state();
+    /// s.velocity_body_m_s.x = 1.0;
+    /// let u = Input::MotorSpeedRadS(s.motor_speed_rad_s);
+    /// let f = m.specific_force_body_in_wind(&s, &u, &Vector3::zeros());
+    /// let sum: f64 = s.motor_speed_rad_s.iter().sum();
+    /// assert_relative_eq!(f.x, -air.rotor_drag_x_n_s2_per_m_rad * sum / 0.4305, max_relative = 1e-12);
+    /// ```
+    pub fn specific_force_body_in_wind(
+        &self,
+        state: &State,
+        input: &Input,
+        wind_earth_m_s: &Vector3<f64>,
+    ) -> Vector3<f64> {
         let wrench = self.wrench(state, input);
-        (Vector3::new(0.0, 0.0, wrench.thrust_n) + self.drag_body_n(&state.velocity_body_m_s))
-            / self.params.mass_kg
+        let v_air = self.air_velocity_body_m_s(state, wind_earth_m_s);
+        let mut f = Vector3::new(0.0, 0.0, wrench.thrust_n) + self.drag_body_n(&v_air);
+        if self.air_active {
+            f += self.aero_wrench_at(state, input, &v_air).force_n;
+        }
+        f / self.params.mass_kg
     }
 
     /// The state derivative `x_dot = f(x, u)` of the body-frame equations (see the type's
-    /// doc), for users who bring their own integrator. Allocation-free. A non-finite state or
+    /// doc) in still air, for users who bring their own integrator. Allocation-free. A non-finite state or
     /// input gives a non-finite derivative ([`StateDerivative::is_finite`]); nothing panics.
     ///
     /// # Example
@@ -214,13 +266,49 @@ impl Model {
     /// assert_relative_eq!(d.acceleration_body_m_s2, nalgebra::Vector3::new(0.0, -9.81, 0.0), epsilon = 1e-14);
     /// ```
     pub fn derivative(&self, state: &State, input: &Input) -> StateDerivative {
+        self.derivative_in_wind(state, input, &Vector3::zeros())
+    }
+
+    /// The state derivative (as [`Model::derivative`]) in the wind `wind_earth_m_s` (m/s,
+    /// earth frame): every drag term acts on the air-relative velocity.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use nalgebra::Vector3;
+    /// use quad_dynamics::{AirResistance, ArDrone, Input, Model};
+    /// let m = Model::new(ArDrone::thesis()).unwrap()
+    ///     .with_air_resistance(AirResistance::ar_drone_estimate()).unwrap();
+    /// let s = m.hover_state();
+    /// let u = Input::MotorSpeedRadS(s.motor_speed_rad_s);
+    /// // A wind toward +x pushes the hovering drone toward +x ...
+    /// let d = m.derivative_in_wind(&s, &u, &Vector3::new(1.0, 0.0, 0.0));
+    /// assert!(d.acceleration_body_m_s2.x > 0.0);
+    /// // ... and flying at 1 m/s with the wind is flying in still air.
+    /// let mut moving = s;
+    /// moving.velocity_body_m_s.x = 1.0;
+    /// let e = m.derivative_in_wind(&moving, &u, &Vector3::new(1.0, 0.0, 0.0));
+    /// assert_relative_eq!(e.acceleration_body_m_s2.x, 0.0, epsilon = 1e-12);
+    /// ```
+    pub fn derivative_in_wind(
+        &self,
+        state: &State,
+        input: &Input,
+        wind_earth_m_s: &Vector3<f64>,
+    ) -> StateDerivative {
         let p = &self.params;
-        let wrench = self.wrench(state, input);
+        let mut wrench = self.wrench(state, input);
         let v = &state.velocity_body_m_s;
         let omega = &state.angular_velocity_body_rad_s;
         // Gravity resolved in the body frame: R^T (0, 0, -g) (2.19 corrected).
         let gravity_body = state.attitude.inverse() * Vector3::new(0.0, 0.0, -p.gravity_m_s2);
-        let force_body = Vector3::new(0.0, 0.0, wrench.thrust_n) + self.drag_body_n(v);
+        let v_air = self.air_velocity_body_m_s(state, wind_earth_m_s);
+        let mut force_body = Vector3::new(0.0, 0.0, wrench.thrust_n) + self.drag_body_n(&v_air);
+        if self.air_active {
+            let aero = self.aero_wrench_at(state, input, &v_air);
+            force_body += aero.force_n;
+            wrench.torque_n_m += aero.moment_n_m;
+        }
         // 2.14: m (dV/dt + Omega x V) = f.
         let acceleration_body_m_s2 = force_body / p.mass_kg + gravity_body - omega.cross(v);
         let q = state.attitude.into_inner();
@@ -241,7 +329,7 @@ impl Model {
     /// y_ddot = (-cos psi sin phi + sin psi sin theta cos phi) F/m
     /// z_ddot = -g + cos theta cos phi F/m
     /// ```
-    /// (plus `R (-diag(c) V^B) / m` with drag), Euler rates `T Omega` (2.7, 2.8), and the
+    /// (plus `R (-diag(c) V^B + F_a) / m` with drag, in still air), Euler rates `T Omega` (2.7, 2.8), and the
     /// rotational equations as in the body frame. In 3.1 the Coriolis term is not neglected: it
     /// cancels exactly, since `R_dot V^B = R (Omega x V^B)`.
     ///
@@ -276,12 +364,18 @@ impl Model {
             angular_velocity_body_rad_s: state.angular_velocity_body_rad_s,
             motor_speed_rad_s: state.motor_speed_rad_s,
         };
-        let wrench = self.wrench(&body, input);
+        let mut wrench = self.wrench(&body, input);
+        let mut drag_body = self.drag_body_n(&body.velocity_body_m_s);
+        if self.air_active {
+            let aero = self.aero_wrench_at(&body, input, &body.velocity_body_m_s);
+            drag_body += aero.force_n;
+            wrench.torque_n_m += aero.moment_n_m;
+        }
         let f_m = wrench.thrust_n / p.mass_kg;
         let (sf, cf) = ComplexField::sin_cos(a.roll);
         let (st, ct) = ComplexField::sin_cos(a.pitch);
         let (sp, cp) = ComplexField::sin_cos(a.yaw);
-        let drag_earth = r * self.drag_body_n(&body.velocity_body_m_s) / p.mass_kg;
+        let drag_earth = r * drag_body / p.mass_kg;
         let acceleration_earth_m_s2 = Vector3::new(
             (sp * sf + cp * st * cf) * f_m,
             (-cp * sf + sp * st * cf) * f_m,
@@ -320,10 +414,39 @@ impl Model {
     /// assert_eq!(model.step(&s, &fall, -1.0), Err(StepError::TimeStep));
     /// ```
     pub fn step(&self, state: &State, input: &Input, dt: f64) -> Result<State, StepError> {
+        self.step_in_wind(state, input, &Vector3::zeros(), dt)
+    }
+
+    /// One RK4 step (as [`Model::step`]) in the wind `wind_earth_m_s` (m/s, earth frame), held
+    /// constant over the step like the input.
+    ///
+    /// # Errors
+    /// As [`Model::step`]; a non-finite wind is [`StepError::NonFiniteInput`].
+    ///
+    /// # Example
+    /// ```
+    /// use nalgebra::Vector3;
+    /// use quad_dynamics::{AirResistance, ArDrone, Input, Model};
+    /// let m = Model::new(ArDrone::thesis()).unwrap()
+    ///     .with_air_resistance(AirResistance::ar_drone_estimate()).unwrap();
+    /// let mut s = m.hover_state();
+    /// let u = Input::MotorSpeedRadS(s.motor_speed_rad_s);
+    /// for _ in 0..1000 {
+    ///     s = m.step_in_wind(&s, &u, &Vector3::new(3.0, 0.0, 0.0), 1e-3).unwrap();
+    /// }
+    /// assert!(s.velocity_earth_m_s().x > 0.0); // carried downwind
+    /// ```
+    pub fn step_in_wind(
+        &self,
+        state: &State,
+        input: &Input,
+        wind_earth_m_s: &Vector3<f64>,
+        dt: f64,
+    ) -> Result<State, StepError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::TimeStep);
         }
-        if !input.is_finite() {
+        if !input.is_finite() || !wind_earth_m_s.iter().all(|x| x.is_finite()) {
             return Err(StepError::NonFiniteInput);
         }
         if let Input::MotorSpeedRadS(w) = input
@@ -334,13 +457,14 @@ impl Model {
         if !state.is_finite() {
             return Err(StepError::NonFiniteState);
         }
-        let k1 = self.derivative(state, input);
+        let wind = wind_earth_m_s;
+        let k1 = self.derivative_in_wind(state, input, wind);
         let s2 = state.advanced(&k1, 0.5 * dt);
-        let k2 = self.derivative(&s2, input);
+        let k2 = self.derivative_in_wind(&s2, input, wind);
         let s3 = state.advanced(&k2, 0.5 * dt);
-        let k3 = self.derivative(&s3, input);
+        let k3 = self.derivative_in_wind(&s3, input, wind);
         let s4 = state.advanced(&k3, dt);
-        let k4 = self.derivative(&s4, input);
+        let k4 = self.derivative_in_wind(&s4, input, wind);
         let k = rk4_weighted(&k1, &k2, &k3, &k4);
         let mut next = state.advanced(&k, dt);
         if self.params.motor_time_constant_s.is_none()

@@ -4,6 +4,7 @@
 //! package's integration tests link once, not once per file. Run one module with
 //! `cargo test -p quad-dynamics --test it MODULE::`.
 
+mod air;
 mod dynamics;
 mod params;
 mod rotation;

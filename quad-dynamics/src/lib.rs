@@ -25,6 +25,7 @@ mod params;
 mod rotation;
 mod rotor;
 mod state;
+mod wind;
 
 pub use air::{
     AIR_DENSITY_SEA_LEVEL_KG_M3, AeroWrench, AirResistance, AirResistanceError,
@@ -39,3 +40,7 @@ pub use params::{
 pub use rotation::{EulerAngles, RotationError, elementary_rotations, wrap_angle};
 pub use rotor::{Allocation, AllocationError, Motor, Spin, Wrench};
 pub use state::{EarthFrameDerivative, EarthFrameState, Input, State, StateDerivative};
+pub use wind::{
+    CosineGust, DrydenConfig, DrydenScales, DrydenTurbulence, W20_LIGHT_M_S, W20_MODERATE_M_S,
+    W20_SEVERE_M_S, Wind, WindError, WindStep, wind_axes_to_earth,
+};

@@ -9,3 +9,4 @@ mod dynamics;
 mod params;
 mod rotation;
 mod rotor_motor;
+mod wind;

@@ -1,8 +1,11 @@
-//! Simulator configuration: loop rates, mode, seed, camera latency, body drag, divergence limits.
+//! Simulator configuration: loop rates, mode, seed, camera latency, drag and wind, divergence
+//! limits.
 
 use core::fmt;
 
 use serde::{Deserialize, Serialize};
+
+use super::air::{Drag, WindConfig};
 
 /// Perfect or realistic closed loop (thesis sections 5.1 and 5.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -167,7 +170,13 @@ pub struct SimConfig {
     pub camera_latency_s: f64,
     /// FlightController rate in Hz (navboard: 200 Hz).
     pub controller_rate_hz: f64,
-    /// Body drag in the plant; `None` is the thesis' drag-free model.
+    /// Air resistance of the plant (rotor drag, flapping moment, body drag): [`Drag::Auto`]
+    /// (the default) flies realistic and observe modes with drag and perfect mode without;
+    /// [`Drag::Off`] is the thesis' drag-free model in every mode (`"drag": "off"`).
+    pub drag: Drag,
+    /// The wind (default: still air).
+    pub wind: WindConfig,
+    /// Extra linear body drag on top of [`SimConfig::drag`]; `None` (the default): none.
     pub body_drag: Option<BodyDrag>,
     /// Rate at which samples are recorded for CSV and plots, in Hz; 0 records nothing (Monte
     /// Carlo runs keep only metrics).
@@ -187,6 +196,8 @@ impl Default for SimConfig {
             camera_rate_hz: 30.0,
             camera_latency_s: 0.0,
             controller_rate_hz: 200.0,
+            drag: Drag::Auto,
+            wind: WindConfig::default(),
             body_drag: None,
             record_rate_hz: 100.0,
             limits: DivergenceLimits::default(),
@@ -266,6 +277,7 @@ impl SimConfig {
                 check_range(field, v, 0.0, 10.0, "0 <= drag <= 10 N s/m")?;
             }
         }
+        super::air::validate(&self.drag, &self.wind)?;
         let l = &self.limits;
         for (field, v) in [
             ("config.limits.max_tilt_rad", l.max_tilt_rad),

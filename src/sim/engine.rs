@@ -24,13 +24,14 @@ use quad_control::{
     AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightLoops, FlightMode,
     ImuSample, PositionEstimate, PositionFilterKind, PositionFix, SetPoints,
 };
-use quad_dynamics::{ArDrone, EulerAngles, Input, Model, State};
+use quad_dynamics::{AirResistance, ArDrone, EulerAngles, Input, Model, State};
 use quad_estimators::CameraAxis;
 use quad_sensors::{
     Accelerometer, AccelerometerConfig, Altimeter, AltimeterConfig, BiasWalk, Gyro, GyroAxis,
     GyroConfig, Kinect, KinectAxis, KinectConfig, Reading,
 };
 
+use super::air::WindField;
 use super::bank::{BankConfig, FilterBank};
 use super::config::{ConfigError, Mode, check_range};
 use super::divergence::{Divergence, DivergenceReason, EnvelopeState, check_envelope};
@@ -193,6 +194,9 @@ pub struct Simulator {
     model: Model,
     state: State,
     input: Input,
+    wind: WindField,
+    /// The wind over the current plant tick, earth frame, m/s.
+    wind_m_s: Vector3<f64>,
     dt_s: f64,
     tick: u64,
     ticks: u64,
@@ -250,7 +254,15 @@ impl Simulator {
         if let Some(d) = c.body_drag {
             vehicle.linear_drag_n_s_m = Some(Vector3::new(d.kx_n_s_m, d.ky_n_s_m, d.kz_n_s_m));
         }
-        let model = Model::new(vehicle).map_err(setup("quad-dynamics model"))?;
+        let air = c.drag.air_resistance(c.mode, &models.air_resistance);
+        let model = Model::new(vehicle)
+            .map_err(setup("quad-dynamics model"))?
+            .with_air_resistance(air)
+            .map_err(setup("quad-dynamics air resistance"))?;
+        let wind = WindField::new(&c.wind, c.seed).map_err(|message| SimError::Setup {
+            part: "quad-dynamics wind",
+            message,
+        })?;
         let at_rest = matches!(scenario.reference, Reference::AtRest);
         let preroll = c.mode == Mode::Realistic && !at_rest;
         let mut state = model.hover_state();
@@ -327,6 +339,8 @@ impl Simulator {
             model,
             state,
             input,
+            wind,
+            wind_m_s: Vector3::zeros(),
             dt_s,
             tick: 0,
             ticks,
@@ -418,6 +432,7 @@ impl Simulator {
         }
         let tau = self.clock_s();
         let t = self.time_s();
+        self.wind_m_s = self.wind.at(tau, t);
         if self.tick == self.preroll_ticks
             && self.preroll_ticks > 0
             && let Controller::Realistic(fc) = &self.controller
@@ -457,7 +472,10 @@ impl Simulator {
             self.samples.push(s);
         }
         if !self.at_rest {
-            match self.model.step(&self.state, &self.input, self.dt_s) {
+            match self
+                .model
+                .step_in_wind(&self.state, &self.input, &self.wind_m_s, self.dt_s)
+            {
                 Ok(next) => self.state = next,
                 Err(e) => {
                     self.diverge("state", DivergenceReason::NonFinite, e.to_string());
@@ -517,7 +535,9 @@ impl Simulator {
         let a = if self.on_the_floor() {
             Vector3::zeros()
         } else {
-            let d = self.model.derivative(&self.state, &self.input);
+            let d = self
+                .model
+                .derivative_in_wind(&self.state, &self.input, &self.wind_m_s);
             d.acceleration_earth_m_s2(&self.state)
         };
         let f = self.state.attitude.inverse() * (a + Vector3::new(0.0, 0.0, g));

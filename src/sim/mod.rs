@@ -31,6 +31,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod air;
 mod bank;
 mod config;
 mod divergence;
@@ -44,15 +45,20 @@ mod scenario;
 mod summary;
 mod target_dir;
 
+pub use air::{
+    AirResistanceConfig, Drag, GustConfig, TURBULENCE_RATE_HZ, TurbulenceConfig, WindConfig,
+    WindStepConfig,
+};
 pub use bank::BankConfig;
 pub use config::{BodyDrag, ConfigError, DivergenceLimits, Mode, SimConfig};
 pub use divergence::{Divergence, DivergenceReason, EnvelopeState, check_envelope};
 pub use engine::{Models, SimError, Simulator, simulate, simulate_with, thesis_gyro_pitch};
 pub use experiments::{
     ExperimentOutput, Figure, ReplayFigure, ThesisError, ThesisOptions, circle, circle_metrics,
-    direct_integration_drift, family_defaults_check, filter_metrics, filters_at_rest,
-    filters_roll_step, local_reference_following, local_step_metrics, mode_name,
-    monte_carlo_flight, monte_carlo_flights, point_to_point, run_all, tracking_error,
+    direct_integration_drift, drag_attitude_deficit, drag_point_to_point, family_defaults_check,
+    filter_metrics, filters_at_rest, filters_roll_step, local_reference_following,
+    local_step_metrics, mode_name, monte_carlo_flight, monte_carlo_flights, point_to_point,
+    run_all, tracking_error,
 };
 pub use metrics::{
     AngleErrorMetrics, MetricsError, StepMetrics, angle_error_metrics, circle_radial_error_pct,

@@ -12,6 +12,9 @@ use super::*;
 pub struct Models {
     /// The vehicle (the scenario's body drag is applied on top).
     pub vehicle: ArDrone,
+    /// The air resistance the scenario's [`crate::sim::Drag::Auto`] and
+    /// [`crate::sim::Drag::On`] fly with ([`AirResistance::ar_drone_estimate`]).
+    pub air_resistance: AirResistance,
     /// The FlightController (realistic mode). Its `local` and `global` loops are also the
     /// loops of perfect mode; its attitude and position filters are replaced by the scenario's
     /// choice, tuned as in `bank`.
@@ -52,6 +55,7 @@ impl Models {
         }
         Self {
             vehicle: ArDrone::thesis(),
+            air_resistance: AirResistance::ar_drone_estimate(),
             flight,
             bank,
             gyro: GyroConfig::thesis(),

@@ -108,9 +108,11 @@ pub fn filters_at_rest(seed: u64) -> Result<ExperimentOutput, SimError> {
     Ok(out)
 }
 
-/// Local filters during a 15 degree roll step (figures 5.10 and 5.11), without and with body
-/// drag. Reports each filter's mean and largest under-reading in the transient (4.5 s to 5 s)
-/// and its error at the end (6.5 s to 7.5 s).
+/// Local filters during a 15 degree roll step (figures 5.10 and 5.11), without and with the
+/// plant's drag. Reports each filter's mean and largest under-reading in the transient (4.5 s
+/// to 5 s) and its error at the end (6.5 s to 7.5 s), and, for the complementary and Kalman
+/// filters, whether they come back toward the truth after the transient (5.3.1; claimed with
+/// drag).
 pub fn filters_roll_step(seed: u64) -> Result<ExperimentOutput, SimError> {
     let mut out = ExperimentOutput::default();
     let mut panels = Vec::new();
@@ -120,6 +122,8 @@ pub fn filters_roll_step(seed: u64) -> Result<ExperimentOutput, SimError> {
         let run = fly(&mut out, &scenario)?;
         let exp = scenario.name.as_str();
         let mode = mode_name(scenario.config.mode);
+        // (filter, transient max under-reading, late mean under-reading), rad.
+        let mut recovery: Vec<(LocalFilter, f64, f64)> = Vec::new();
         for (window, from, to) in [("transient", 4.5, 5.0), ("late", 6.5, 7.5)] {
             for (f, m) in filter_metrics(&run, 0, from, to) {
                 let Ok(_) = m else { continue };
@@ -150,7 +154,44 @@ pub fn filters_roll_step(seed: u64) -> Result<ExperimentOutput, SimError> {
                     max * DEG,
                     "deg",
                 ));
+                if window == "transient" {
+                    recovery.push((f, max, f64::NAN));
+                } else if let Some(r) = recovery.iter_mut().find(|r| r.0 == f) {
+                    r.2 = mean;
+                }
             }
+        }
+        // 5.3.1: after the transient, the accelerometer-aided filters "had the trend of going
+        // up" toward the truth on the real drone. Two rows each: the slope of the estimate from
+        // 5 s to the end (deg/s; claimed at least 0 with drag, the thesis' "trend of going
+        // up"), and the late mean under-reading minus the transient's largest (negative when
+        // the filter has come back past its worst; shown, not claimed). Drag-free both are
+        // only shown: without air resistance the accelerometer reads no tilt at all.
+        for (f, transient_max, late_mean) in recovery {
+            if !matches!(f, LocalFilter::Complementary | LocalFilter::Kalman) {
+                continue;
+            }
+            let k = LocalFilter::ALL.iter().position(|g| *g == f).unwrap_or(0);
+            let (t, y) = run.series(5.0, |s| s.bank_roll_rad[k]);
+            let trend = SummaryRow::new(
+                exp,
+                mode,
+                &format!("{}_steady_trend", f.name()),
+                least_squares_slope(&t, &y) * DEG,
+                "deg/s",
+            );
+            out.rows.push(if drag {
+                trend.with_claim(Claim::at_least(0.0))
+            } else {
+                trend
+            });
+            out.rows.push(SummaryRow::new(
+                exp,
+                mode,
+                &format!("{}_late_minus_transient_under_reading", f.name()),
+                (late_mean - transient_max) * DEG,
+                "deg",
+            ));
         }
         let mut series = Vec::new();
         let (t, y) = run.series(4.0, |s| s.euler_rad[0] * DEG);
@@ -160,7 +201,7 @@ pub fn filters_roll_step(seed: u64) -> Result<ExperimentOutput, SimError> {
             series.push(Series::new(f.name(), &t, &y));
         }
         let label = if drag {
-            "with body drag"
+            "with rotor drag"
         } else {
             "without drag (thesis model)"
         };
@@ -191,4 +232,16 @@ pub fn filters_roll_step(seed: u64) -> Result<ExperimentOutput, SimError> {
         panels: accel,
     });
     Ok(out)
+}
+
+/// Slope of the least-squares line through `(t, y)` (NaN for fewer than two distinct times).
+fn least_squares_slope(t: &[f64], y: &[f64]) -> f64 {
+    let n = t.len() as f64;
+    let (mt, my) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let (mut sty, mut stt) = (0.0, 0.0);
+    for (a, b) in t.iter().zip(y) {
+        sty += (a - mt) * (b - my);
+        stt += (a - mt) * (a - mt);
+    }
+    if stt > 0.0 { sty / stt } else { f64::NAN }
 }

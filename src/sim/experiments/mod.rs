@@ -5,10 +5,12 @@
 //!
 //! One group of experiments per file: the local loop's steps (`local.rs`), the local filters at
 //! rest and during a roll step (`filters.rs`), the global point-to-point and circle flights
-//! (`global.rs`), the family's shipped defaults (`family_defaults.rs`), the Monte Carlo batches
+//! (`global.rs`), the observations the thesis blames on air resistance, flown with and without
+//! drag (`drag.rs`), the family's shipped defaults (`family_defaults.rs`), the Monte Carlo batches
 //! and their rows (`monte_carlo.rs`); the metrics of a run they share (`measure.rs`); [`run_all`]
 //! and its options (`run_all.rs`).
 
+mod drag;
 mod family_defaults;
 mod filters;
 mod global;
@@ -17,6 +19,7 @@ mod measure;
 mod monte_carlo;
 mod run_all;
 
+pub use drag::{drag_attitude_deficit, drag_point_to_point};
 pub use family_defaults::family_defaults_check;
 pub use filters::{filters_at_rest, filters_roll_step};
 pub use global::{circle, point_to_point};

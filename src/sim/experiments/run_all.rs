@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 
 use super::monte_carlo::monte_carlo_rows;
 use super::{
-    ExperimentOutput, circle, family_defaults_check, filters_at_rest, filters_roll_step,
-    local_reference_following, monte_carlo_flights, point_to_point, run_name,
+    ExperimentOutput, circle, drag_attitude_deficit, drag_point_to_point, family_defaults_check,
+    filters_at_rest, filters_roll_step, local_reference_following, monte_carlo_flights,
+    point_to_point, run_name,
 };
 use crate::sim::engine::SimError;
 use crate::sim::plot::write_svg;
@@ -82,6 +83,11 @@ pub fn run_all(
     all.merge(point_to_point(options.seed)?);
     progress("circle tracking, yaw 0 and 45 degrees (figure 5.16)");
     all.merge(circle(options.seed)?);
+    progress(
+        "air resistance: the roll/pitch deficit (5.3.2) and point to point (5.4), with and without drag",
+    );
+    all.merge(drag_attitude_deficit(options.seed)?);
+    all.merge(drag_point_to_point(options.seed)?);
     progress("the family's shipped safety limits, for comparison");
     all.merge(family_defaults_check(options.seed)?);
     if options.monte_carlo_seeds > 0 {

@@ -104,15 +104,18 @@ impl Scenario {
     }
 
     /// Local filters during a 15 degree roll step (figure 5.10): hover 4.5 s, then roll
-    /// 15 degrees until 7.5 s, with or without body drag in the plant. The loop is
+    /// 15 degrees until 7.5 s, with the plant's drag ([`crate::sim::Drag::Auto`]: the models'
+    /// rotor drag) or without ([`crate::sim::Drag::Off`], the thesis' model). The loop is
     /// [`crate::sim::Mode::Observe`]: the true attitude is fed back, so the step is the same clean
     /// 15 degrees for every filter, and the realistic sensors feed the filter bank.
     pub fn filters_roll_step(seed: u64, drag: bool) -> Self {
         let mut config = SimConfig::realistic(seed);
         config.mode = crate::sim::Mode::Observe;
-        if drag {
-            config.body_drag = Some(crate::sim::config::BodyDrag::ardrone_estimate());
-        }
+        config.drag = if drag {
+            crate::sim::Drag::Auto
+        } else {
+            crate::sim::Drag::Off
+        };
         let steps = vec![
             Self::level(0.0, HOVER_HEIGHT_M),
             LocalStep {

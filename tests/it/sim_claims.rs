@@ -132,9 +132,10 @@ fn filters_at_rest_drift_as_the_gyro_model_says() {
 
 /// Figure 5.10 with a correct accelerometer model: during the roll step the accelerometer
 /// sees (almost) no tilt, so the complementary and Kalman filters under-read the angle in the
-/// transient (4.5 s to 5 s) by several degrees, with and without body drag, while the gyro-only
-/// estimates follow. Without drag they keep sinking toward the accelerometer's zero; with drag
-/// the accelerometer starts to read the tilt as the speed builds and they recover.
+/// transient (4.5 s to 5 s) by several degrees, with and without the plant's rotor drag, while
+/// the gyro-only estimates follow. Without drag they keep sinking toward the accelerometer's
+/// zero; with drag the accelerometer starts to read the tilt as the speed builds and they
+/// recover.
 #[test]
 fn roll_step_transient_under_reading() {
     let mut late = Vec::new();

@@ -147,3 +147,65 @@ fn turbulence_is_seeded() {
     assert!(same_samples(&a, &b));
     assert!(!same_samples(&a, &c));
 }
+
+fn row(out: &quad_sim::sim::ExperimentOutput, exp: &str, metric: &str) -> f64 {
+    out.rows
+        .iter()
+        .find(|r| r.experiment == exp && r.metric == metric)
+        .and_then(|r| r.value)
+        .unwrap_or_else(|| panic!("no row {exp} {metric}"))
+}
+
+/// 5.3.2, the sign of the thesis' deficit: in the realistic 15 degree roll and pitch steps the
+/// drone's own estimate (what the thesis plotted) falls short of the reference with drag, by
+/// more than without (the flapping moment resists the speed the tilt builds). The size is not
+/// the thesis' 3 to 4 degrees with the estimated coefficients (the summary rows say so), and
+/// the true angle exceeds the reference in both runs (the high-pass estimate decays).
+#[test]
+fn drag_gives_the_estimate_a_deficit_at_speed() {
+    let out = quad_sim::sim::drag_attitude_deficit(1).unwrap();
+    for name in ["roll", "pitch"] {
+        let with = row(&out, &format!("drag_{name}_step"), "estimate_deficit");
+        let without = row(&out, &format!("drag_free_{name}_step"), "estimate_deficit");
+        assert!(
+            with > 0.5 && with > without + 0.5,
+            "{name}: {with:.2} vs {without:.2} deg"
+        );
+        let truth = row(&out, &format!("drag_{name}_step"), "true_deficit");
+        assert!(truth < 0.0, "{name}: true deficit {truth:.2} deg");
+        // Drag slows the drone the tilt accelerates.
+        let v_with = row(&out, &format!("drag_{name}_step"), "speed_at_end_of_hold");
+        let v_without = row(
+            &out,
+            &format!("drag_free_{name}_step"),
+            "speed_at_end_of_hold",
+        );
+        assert!(
+            v_with < v_without,
+            "{name}: {v_with:.2} vs {v_without:.2} m/s"
+        );
+    }
+}
+
+/// 5.4: point to point with drag lags the drag-free simulation (same seed, same noise).
+#[test]
+fn point_to_point_with_drag_lags_the_drag_free_run() {
+    let out = quad_sim::sim::drag_point_to_point(1).unwrap();
+    let lag = row(&out, "drag_point_to_point", "path_lag_behind_drag_free");
+    assert!(lag >= 0.02, "lag {lag} s");
+}
+
+/// 5.3.1: after the roll step's transient, the complementary and Kalman estimates trend up
+/// toward the truth with drag, and down toward the accelerometer's zero without.
+#[test]
+fn filters_return_toward_the_truth_only_with_drag() {
+    let out = quad_sim::sim::filters_roll_step(1).unwrap();
+    for f in ["complementary", "kalman"] {
+        let with = row(&out, "filters_roll_step_drag", &format!("{f}_steady_trend"));
+        let without = row(&out, "filters_roll_step", &format!("{f}_steady_trend"));
+        assert!(
+            with > 0.2 && without < -0.2,
+            "{f}: {with:.2} vs {without:.2} deg/s"
+        );
+    }
+}

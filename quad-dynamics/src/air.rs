@@ -242,12 +242,14 @@ impl AirResistance {
     ) -> AeroWrench {
         let v = v_air_body_m_s;
         let s = rotor_speed_sum_rad_s;
-        let q = 0.5 * self.air_density_kg_m3 * self.body_drag_area_m2 * v.norm();
-        let force_n = Vector3::new(
+        let mut force_n = Vector3::new(
             -self.rotor_drag_x_n_s2_per_m_rad * s * v.x,
             -self.rotor_drag_y_n_s2_per_m_rad * s * v.y,
             0.0,
-        ) - v * q;
+        );
+        if self.body_drag_area_m2 != 0.0 {
+            force_n -= v * (0.5 * self.air_density_kg_m3 * self.body_drag_area_m2 * v.norm());
+        }
         let k = self.flapping_moment_n_m_s2_per_m_rad * s;
         AeroWrench {
             force_n,

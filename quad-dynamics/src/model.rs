@@ -296,18 +296,47 @@ impl Model {
         input: &Input,
         wind_earth_m_s: &Vector3<f64>,
     ) -> StateDerivative {
+        let drive = self.drive(state, input);
+        self.derivative_driven(state, &drive, wind_earth_m_s)
+    }
+
+    /// What the rotors give in `state` under `input`: the wrench, the summed rotor speed of the
+    /// air resistance, and the motor accelerations.
+    fn drive(&self, state: &State, input: &Input) -> Drive {
+        Drive {
+            wrench: self.wrench(state, input),
+            rotor_speed_sum_rad_s: if self.air_active {
+                self.rotor_speed_sum(state, input)
+            } else {
+                0.0
+            },
+            motor_acceleration_rad_s2: self.motor_acceleration(state, input),
+        }
+    }
+
+    /// The body-frame equations for a given drive (see [`Model::derivative_in_wind`]).
+    fn derivative_driven(
+        &self,
+        state: &State,
+        drive: &Drive,
+        wind_earth_m_s: &Vector3<f64>,
+    ) -> StateDerivative {
         let p = &self.params;
-        let mut wrench = self.wrench(state, input);
+        let mut torque = drive.wrench.torque_n_m;
         let v = &state.velocity_body_m_s;
         let omega = &state.angular_velocity_body_rad_s;
         // Gravity resolved in the body frame: R^T (0, 0, -g) (2.19 corrected).
         let gravity_body = state.attitude.inverse() * Vector3::new(0.0, 0.0, -p.gravity_m_s2);
         let v_air = self.air_velocity_body_m_s(state, wind_earth_m_s);
-        let mut force_body = Vector3::new(0.0, 0.0, wrench.thrust_n) + self.drag_body_n(&v_air);
+        let mut force_body = Vector3::new(0.0, 0.0, drive.wrench.thrust_n);
+        // Adding the zero of "no linear drag" changes no bit of the thrust (never -0): skip it.
+        if self.params.linear_drag_n_s_m.is_some() {
+            force_body += self.drag_body_n(&v_air);
+        }
         if self.air_active {
-            let aero = self.aero_wrench_at(state, input, &v_air);
+            let aero = self.air.wrench_body(&v_air, drive.rotor_speed_sum_rad_s);
             force_body += aero.force_n;
-            wrench.torque_n_m += aero.moment_n_m;
+            torque += aero.moment_n_m;
         }
         // 2.14: m (dV/dt + Omega x V) = f.
         let acceleration_body_m_s2 = force_body / p.mass_kg + gravity_body - omega.cross(v);
@@ -317,8 +346,8 @@ impl Model {
             velocity_earth_m_s: state.attitude * v,
             acceleration_body_m_s2,
             attitude_rate,
-            angular_acceleration_body_rad_s2: self.angular_acceleration(omega, &wrench.torque_n_m),
-            motor_acceleration_rad_s2: self.motor_acceleration(state, input),
+            angular_acceleration_body_rad_s2: self.angular_acceleration(omega, &torque),
+            motor_acceleration_rad_s2: drive.motor_acceleration_rad_s2,
         }
     }
 
@@ -454,17 +483,33 @@ impl Model {
         {
             return Err(StepError::NegativeMotorSpeed);
         }
-        if !state.is_finite() {
+        // A non-finite state is found after the step, where it shows in the result (NaN and
+        // infinity propagate through every stage), so that the finite states a simulation
+        // feeds back are checked once, not twice. Only the motor speeds do not propagate
+        // without a motor lag (the result takes the command): check them now.
+        if !state.motor_speed_rad_s.iter().all(|x| x.is_finite()) {
             return Err(StepError::NonFiniteState);
         }
         let wind = wind_earth_m_s;
-        let k1 = self.derivative_in_wind(state, input, wind);
+        // Without a motor lag (or under a wrench) the rotors' drive is the same at every stage:
+        // evaluate it once (the same numbers, bit for bit).
+        let lagged = matches!(input, Input::MotorSpeedRadS(_))
+            && self.params.motor_time_constant_s.is_some();
+        let fixed = self.drive(state, input);
+        let stage = |s: &State| {
+            if lagged {
+                self.derivative_driven(s, &self.drive(s, input), wind)
+            } else {
+                self.derivative_driven(s, &fixed, wind)
+            }
+        };
+        let k1 = self.derivative_driven(state, &fixed, wind);
         let s2 = state.advanced(&k1, 0.5 * dt);
-        let k2 = self.derivative_in_wind(&s2, input, wind);
+        let k2 = stage(&s2);
         let s3 = state.advanced(&k2, 0.5 * dt);
-        let k3 = self.derivative_in_wind(&s3, input, wind);
+        let k3 = stage(&s3);
         let s4 = state.advanced(&k3, dt);
-        let k4 = self.derivative_in_wind(&s4, input, wind);
+        let k4 = stage(&s4);
         let k = rk4_weighted(&k1, &k2, &k3, &k4);
         let mut next = state.advanced(&k, dt);
         if self.params.motor_time_constant_s.is_none()
@@ -474,10 +519,19 @@ impl Model {
         }
         if next.is_finite() {
             Ok(next)
+        } else if !state.is_finite() {
+            Err(StepError::NonFiniteState)
         } else {
             Err(StepError::Diverged)
         }
     }
+}
+
+/// The rotors' contribution to the equations of motion in one state.
+struct Drive {
+    wrench: Wrench<f64>,
+    rotor_speed_sum_rad_s: f64,
+    motor_acceleration_rad_s2: [f64; 4],
 }
 
 /// The RK4 slope `(k1 + 2 k2 + 2 k3 + k4) / 6`.

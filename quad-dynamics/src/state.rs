@@ -86,14 +86,15 @@ impl State {
 
     /// True when every component is finite (and the quaternion is not degenerate).
     pub fn is_finite(&self) -> bool {
-        self.position_m.iter().all(|x| x.is_finite())
-            && self.velocity_body_m_s.iter().all(|x| x.is_finite())
-            && self.attitude.coords.iter().all(|x| x.is_finite())
-            && self
-                .angular_velocity_body_rad_s
-                .iter()
-                .all(|x| x.is_finite())
-            && self.motor_speed_rad_s.iter().all(|x| x.is_finite())
+        // `x * 0` is 0 for a finite x and NaN for NaN or infinity, so the sum is 0 exactly
+        // when every component is finite (no overflow: it adds zeros). One branch, not 17.
+        let zero = |v: &[f64]| v.iter().fold(0.0, |acc, x| acc + x * 0.0);
+        zero(self.position_m.as_slice())
+            + zero(self.velocity_body_m_s.as_slice())
+            + zero(self.attitude.coords.as_slice())
+            + zero(self.angular_velocity_body_rad_s.as_slice())
+            + zero(&self.motor_speed_rad_s)
+            == 0.0
     }
 
     /// The state advanced by `h` times a derivative, `x + h x_dot`, with the quaternion

@@ -99,12 +99,18 @@ impl Model {
         input: &Input,
         v_air: &Vector3<f64>,
     ) -> AeroWrench {
-        let sum = match input {
+        self.air
+            .wrench_body(v_air, self.rotor_speed_sum(state, input))
+    }
+
+    /// The summed rotor speed the air resistance sees: that of the acting motor speeds, or
+    /// under a wrench that of four equal rotors carrying its thrust, rad/s.
+    pub(super) fn rotor_speed_sum(&self, state: &State, input: &Input) -> f64 {
+        match input {
             Input::MotorSpeedRadS(cmd) => self.acting_speeds(state, cmd).iter().sum(),
             Input::Wrench(w) => {
                 equal_rotor_speed_sum(w.thrust_n, self.allocation.thrust_coefficient())
             }
-        };
-        self.air.wrench_body(v_air, sum)
+        }
     }
 }

@@ -280,3 +280,42 @@ fn bad_coefficients_and_wind_are_refused() {
         Err(StepError::NonFiniteInput)
     );
 }
+
+/// The step finds a non-finite state in any of its 17 numbers, with or without a motor lag
+/// (it checks the motor speeds first and the rest through the result), and `is_finite` says
+/// the same of each.
+#[test]
+fn a_non_finite_state_is_refused_in_every_component() {
+    for lag in [None, Some(0.05)] {
+        let m = Model::new(ArDrone {
+            motor_time_constant_s: lag,
+            ..ArDrone::thesis()
+        })
+        .unwrap();
+        let good = m.hover_state();
+        let u = Input::MotorSpeedRadS(good.motor_speed_rad_s);
+        for bad_value in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..17 {
+                let mut s = good;
+                match k {
+                    0..=2 => s.position_m[k] = bad_value,
+                    3..=5 => s.velocity_body_m_s[k - 3] = bad_value,
+                    6..=9 => {
+                        let mut q = s.attitude.into_inner();
+                        q.coords[k - 6] = bad_value;
+                        s.attitude = nalgebra::UnitQuaternion::new_unchecked(q);
+                    }
+                    10..=12 => s.angular_velocity_body_rad_s[k - 10] = bad_value,
+                    _ => s.motor_speed_rad_s[k - 13] = bad_value,
+                }
+                assert!(!s.is_finite(), "component {k}");
+                assert_eq!(
+                    m.step(&s, &u, 1e-3),
+                    Err(StepError::NonFiniteState),
+                    "component {k} = {bad_value}, lag {lag:?}"
+                );
+            }
+        }
+        assert!(good.is_finite());
+    }
+}

@@ -181,6 +181,10 @@ pub struct SimConfig {
     /// Rate at which samples are recorded for CSV and plots, in Hz; 0 records nothing (Monte
     /// Carlo runs keep only metrics).
     pub record_rate_hz: f64,
+    /// Run the filter bank (every chapter 4 filter side by side, the samples' `bank_*`
+    /// columns; it never feeds back). Default true; it runs only while samples are recorded,
+    /// and its columns are NaN when it is off.
+    pub filter_bank: bool,
     /// Divergence limits.
     pub limits: DivergenceLimits,
 }
@@ -200,6 +204,7 @@ impl Default for SimConfig {
             wind: WindConfig::default(),
             body_drag: None,
             record_rate_hz: 100.0,
+            filter_bank: true,
             limits: DivergenceLimits::default(),
         }
     }

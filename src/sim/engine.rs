@@ -205,6 +205,8 @@ pub struct Simulator {
     accel: Accelerometer,
     altimeter: Altimeter,
     kinect: Kinect,
+    sonar_due: sensing::SensorDue,
+    camera_due: sensing::SensorDue,
     altimeter_cfg: AltimeterConfig,
     camera_axes: [CameraAxis; 2],
     imu_schedule: Schedule,
@@ -213,6 +215,8 @@ pub struct Simulator {
     camera_queue: std::collections::VecDeque<(f64, [f32; 2])>,
     sensors: SensorState,
     bank: FilterBank,
+    /// The bank runs: it is on and something records it.
+    run_bank: bool,
     last_imu_s: Option<f64>,
     last_controller_s: Option<f64>,
     controller: Controller,
@@ -349,6 +353,8 @@ impl Simulator {
             accel,
             altimeter,
             kinect,
+            sonar_due: sensing::SensorDue::new(models.altimeter.rate_hz),
+            camera_due: sensing::SensorDue::new(models.kinect.rate_hz),
             altimeter_cfg: models.altimeter,
             camera_axes,
             imu_schedule: Schedule::new(c.imu_rate_hz),
@@ -357,6 +363,7 @@ impl Simulator {
             camera_queue: std::collections::VecDeque::with_capacity(8),
             sensors: SensorState::default(),
             bank,
+            run_bank: c.filter_bank && c.record_rate_hz > 0.0,
             last_imu_s: None,
             last_controller_s: None,
             controller,
@@ -528,19 +535,17 @@ impl Simulator {
         }
     }
 
-    /// Specific force in the body frame, m/s^2: `R^T (a - g)` with `g = (0, 0, -g)`; on the
-    /// floor the floor's reaction makes it `R^T (0, 0, g)`.
+    /// Specific force in the body frame, m/s^2: `R^T (a - g)` with `g = (0, 0, -g)`, which is
+    /// `(thrust + drag) / m` ([`Model::specific_force_body_in_wind`]); on the floor the
+    /// floor's reaction makes it `R^T (0, 0, g)`.
     fn specific_force(&self) -> [f32; 3] {
-        let g = self.model.params().gravity_m_s2;
-        let a = if self.on_the_floor() {
-            Vector3::zeros()
+        let f = if self.on_the_floor() {
+            let g = self.model.params().gravity_m_s2;
+            self.state.attitude.inverse() * Vector3::new(0.0, 0.0, g)
         } else {
-            let d = self
-                .model
-                .derivative_in_wind(&self.state, &self.input, &self.wind_m_s);
-            d.acceleration_earth_m_s2(&self.state)
+            self.model
+                .specific_force_body_in_wind(&self.state, &self.input, &self.wind_m_s)
         };
-        let f = self.state.attitude.inverse() * (a + Vector3::new(0.0, 0.0, g));
         [f.x as f32, f.y as f32, f.z as f32]
     }
 }

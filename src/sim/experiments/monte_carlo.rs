@@ -52,6 +52,8 @@ pub fn monte_carlo_flights(seeds: &[u64], threads: usize) -> (MonteCarlo, MonteC
     let make = |seed: u64, circle: bool| {
         let mut config = SimConfig::realistic(seed);
         config.record_rate_hz = 20.0;
+        // The metrics read the flight, not the filter bank.
+        config.filter_bank = false;
         if circle {
             Scenario::circle(config, GlobalFilter::LowPass, 0.0, 1.0)
         } else {

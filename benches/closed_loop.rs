@@ -1,10 +1,13 @@
-//! Speed of the realistic closed loop (issue 7).
+//! Speed of the realistic closed loop (issues 7 and 16).
 //!
-//! - `closed_loop/realistic_hover_10s`: one realistic run of 10 simulated seconds plus the
-//!   8 s take-off pre-roll (18 s in all) on one thread, 1 kHz RK4 plant, 200 Hz sensors and
-//!   FlightController, 25 Hz sonar, 30 Hz camera, recording off. Throughput is reported in
-//!   elements per second where one element is one simulated second: simulated s per wall s.
-//! - `closed_loop/realistic_circle_20s`: the same for one circle lap (28 s in all).
+//! - `closed_loop/realistic_hover_10s`: one realistic run of 10 simulated seconds (after the
+//!   8 s take-off pre-roll, which is run but not counted) on one thread, 1 kHz RK4 plant with
+//!   the default drag, 200 Hz sensors and FlightController, 25 Hz sonar, 30 Hz camera,
+//!   recording off. Throughput is reported in elements per second where one element is one
+//!   second of the scenario's own time: scenario seconds per wall second.
+//! - `closed_loop/realistic_circle_20s`: the same for one circle lap (21 s).
+//! - `closed_loop/realistic_circle_20s_drag_wind`: the circle lap in a wind (a 0.5 m/s
+//!   constant and Dryden turbulence), drag on: the case of issue 16.
 //! - `flight_controller/step`: one FlightController step on a realistic hover sample, ns.
 //!
 //! ```text
@@ -15,25 +18,36 @@ use core::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use quad_sim::control::{FlightConfig, FlightController, ImuSample, PositionFix, SetPoints};
-use quad_sim::sim::{GlobalFilter, Models, Scenario, SimConfig, simulate};
+use quad_sim::sim::{GlobalFilter, Scenario, SimConfig, TurbulenceConfig, simulate};
 
 fn closed_loop(c: &mut Criterion) {
-    let preroll = Models::experiments().preroll_s;
     let mut group = c.benchmark_group("closed_loop");
     group.sample_size(20);
-    let mut hover_cfg = SimConfig::realistic(1);
-    hover_cfg.record_rate_hz = 0.0;
-    let hover = Scenario::hover(hover_cfg.clone(), 10.0);
-    group.throughput(Throughput::Elements((hover.duration_s + preroll) as u64));
+    let mut config = SimConfig::realistic(1);
+    config.record_rate_hz = 0.0;
+    let hover = Scenario::hover(config.clone(), 10.0);
+    group.throughput(Throughput::Elements(hover.duration_s.round() as u64));
     group.bench_function("realistic_hover_10s", |b| {
         b.iter(|| simulate(black_box(&hover)).unwrap())
     });
-    let circle = Scenario::circle(hover_cfg, GlobalFilter::LowPass, 0.0, 1.0);
-    group.throughput(Throughput::Elements(
-        (circle.duration_s + preroll).round() as u64
-    ));
+    let circle = Scenario::circle(config.clone(), GlobalFilter::LowPass, 0.0, 1.0);
+    group.throughput(Throughput::Elements(circle.duration_s.round() as u64));
     group.bench_function("realistic_circle_20s", |b| {
         b.iter(|| simulate(black_box(&circle)).unwrap())
+    });
+    let mut windy = config;
+    windy.wind.constant_m_s = [0.5, 0.0, 0.0];
+    windy.wind.turbulence = Some(TurbulenceConfig {
+        altitude_m: 1.0,
+        wind_speed_20ft_m_s: 2.0,
+        airspeed_m_s: 1.0,
+        heading_rad: 0.0,
+    });
+    let circle_wind = Scenario::circle(windy, GlobalFilter::LowPass, 0.0, 1.0);
+    assert!(simulate(&circle_wind).unwrap().completed());
+    group.throughput(Throughput::Elements(circle_wind.duration_s.round() as u64));
+    group.bench_function("realistic_circle_20s_drag_wind", |b| {
+        b.iter(|| simulate(black_box(&circle_wind)).unwrap())
     });
     group.finish();
 }

@@ -11,7 +11,8 @@ load_before=$(cut -d' ' -f1 /proc/loadavg)
 cargo bench --locked -p quad-sim --bench closed_loop
 load_after=$(cut -d' ' -f1 /proc/loadavg)
 # Criterion's estimates (ns per iteration) -> the table; one element of the closed-loop group
-# is one simulated second, so simulated seconds per wall second = elements / time.
+# is one second of the scenario's own time (the take-off pre-roll is run but not counted), so
+# scenario seconds per wall second = elements / time.
 python3 - "$target/criterion" "$load_before" "$load_after" <<'EOF' | python3 benches/results.py closed-loop "$command"
 import json, pathlib, sys
 
@@ -31,12 +32,13 @@ def elements(group, bench):
 print("| what | figure |")
 print("|---|---|")
 for bench, what in [
-    ("realistic_hover_10s", "closed loop, realistic hover, 1 kHz plant, one thread"),
-    ("realistic_circle_20s", "closed loop, realistic circle lap, 1 kHz plant, one thread"),
+    ("realistic_hover_10s", "closed loop, realistic hover, drag, 1 kHz plant, one thread"),
+    ("realistic_circle_20s", "closed loop, realistic circle lap, drag, 1 kHz plant, one thread"),
+    ("realistic_circle_20s_drag_wind", "closed loop, realistic circle lap, drag, wind and Dryden turbulence, one thread"),
 ]:
     ns = mean_ns("closed_loop", bench)
     sim_s = elements("closed_loop", bench)
-    print(f"| {what} | {sim_s / (ns * 1e-9):.0f} simulated s per wall s ({sim_s} s in {ns / 1e6:.2f} ms) |")
+    print(f"| {what} | {sim_s / (ns * 1e-9):.0f} scenario s per wall s ({sim_s} s, pre-roll not counted, in {ns / 1e6:.2f} ms) |")
 for bench, what in [
     ("step", "`FlightController::step` in the simulator's configuration"),
     ("step_with_fix", "`FlightController::step` when a camera fix arrives (global loop)"),

@@ -4,26 +4,14 @@ use approx::assert_relative_eq;
 use core::f64::consts::PI;
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
 use quad_dynamics::{
     AirResistance, AirResistanceError, ArDrone, EulerAngles, Input, Model, ROTOR_HEIGHT_ABOVE_CG_M,
     State, StepError, Wrench,
 };
 
-fn config(cases: u32) -> ProptestConfig {
-    ProptestConfig {
-        cases,
-        rng_seed: RngSeed::Fixed(0x05ee_da1b),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
-
-fn vec3(range: f64) -> impl Strategy<Value = Vector3<f64>> {
-    (-range..range, -range..range, -range..range).prop_map(|(a, b, c)| Vector3::new(a, b, c))
-}
-
 /// Every term on, with distinct x and y coefficients so that a swapped axis shows.
+use crate::strategies::{any_state, config, motor_input, vec3};
+
 fn full_air() -> AirResistance {
     let e = AirResistance::ar_drone_estimate();
     AirResistance {
@@ -41,38 +29,6 @@ fn model(air: AirResistance, linear_drag: bool) -> Model {
     .unwrap()
     .with_air_resistance(air)
     .unwrap()
-}
-
-fn any_state() -> impl Strategy<Value = State> {
-    (
-        vec3(10.0),
-        vec3(10.0),
-        (-PI..PI, -1.5..1.5f64, -PI..PI),
-        vec3(10.0),
-        [
-            0.0..4000.0f64,
-            0.0..4000.0f64,
-            0.0..4000.0f64,
-            0.0..4000.0f64,
-        ],
-    )
-        .prop_map(|(pos, vel, (r, p, y), rate, motors)| State {
-            position_m: pos,
-            velocity_body_m_s: vel,
-            attitude: EulerAngles::new(r, p, y).to_quaternion(),
-            angular_velocity_body_rad_s: rate,
-            motor_speed_rad_s: motors,
-        })
-}
-
-fn motor_input() -> impl Strategy<Value = Input> {
-    [
-        0.0..4261.0f64,
-        0.0..4261.0f64,
-        0.0..4261.0f64,
-        0.0..4261.0f64,
-    ]
-    .prop_map(Input::MotorSpeedRadS)
 }
 
 proptest! {

@@ -4,18 +4,9 @@ use approx::assert_relative_eq;
 use core::f64::consts::{FRAC_PI_2, PI};
 use nalgebra::{UnitQuaternion, Vector3};
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
 use quad_dynamics::{ArDrone, EulerAngles, Input, Model, RotationError, State, StepError, Wrench};
 
-/// Fixed seed (reproducible CI), no regression files written into the tree.
-fn config(cases: u32) -> ProptestConfig {
-    ProptestConfig {
-        cases,
-        rng_seed: RngSeed::Fixed(0x5eed_2012),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
+use crate::strategies::{any_state, config, motor_input, vec3};
 
 fn thesis_model() -> Model {
     Model::new(ArDrone::thesis()).unwrap()
@@ -23,44 +14,6 @@ fn thesis_model() -> Model {
 
 fn hover_speed() -> f64 {
     ArDrone::thesis().hover().unwrap().motor_speed_rad_s
-}
-
-fn vec3(range: f64) -> impl Strategy<Value = Vector3<f64>> {
-    (-range..range, -range..range, -range..range).prop_map(|(a, b, c)| Vector3::new(a, b, c))
-}
-
-/// A state anywhere in the flight envelope (and beyond): any attitude, speeds up to 10 m/s,
-/// rates up to 10 rad/s.
-fn any_state() -> impl Strategy<Value = State> {
-    (
-        vec3(10.0),
-        vec3(10.0),
-        (-PI..PI, -1.5..1.5f64, -PI..PI),
-        vec3(10.0),
-        [
-            0.0..4000.0f64,
-            0.0..4000.0f64,
-            0.0..4000.0f64,
-            0.0..4000.0f64,
-        ],
-    )
-        .prop_map(|(pos, vel, (r, p, y), rate, motors)| State {
-            position_m: pos,
-            velocity_body_m_s: vel,
-            attitude: EulerAngles::new(r, p, y).to_quaternion(),
-            angular_velocity_body_rad_s: rate,
-            motor_speed_rad_s: motors,
-        })
-}
-
-fn motor_input() -> impl Strategy<Value = Input> {
-    [
-        0.0..4261.0f64,
-        0.0..4261.0f64,
-        0.0..4261.0f64,
-        0.0..4261.0f64,
-    ]
-    .prop_map(Input::MotorSpeedRadS)
 }
 
 /// Angular momentum in the earth frame, R I Omega, and rotational energy, Omega.I Omega / 2.

@@ -9,4 +9,5 @@ mod dynamics;
 mod params;
 mod rotation;
 mod rotor_motor;
+mod strategies;
 mod wind;

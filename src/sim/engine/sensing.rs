@@ -95,6 +95,11 @@ impl Simulator {
         Ok(())
     }
 
+    /// The filter bank's outputs, or NaN when the bank does not run.
+    fn bank_or_nan<const N: usize>(&self, values: [f64; N]) -> [f64; N] {
+        if self.run_bank { values } else { [f64::NAN; N] }
+    }
+
     pub(super) fn sample(&self, t: f64) -> Sample {
         let env = self.envelope();
         let sp = &self.setpoint;
@@ -133,26 +138,10 @@ impl Simulator {
                 f64::from(e.pitch_rad),
                 f64::from(e.yaw_rad),
             ],
-            bank_roll_rad: if self.run_bank {
-                self.bank.angles(0)
-            } else {
-                [f64::NAN; 4]
-            },
-            bank_pitch_rad: if self.run_bank {
-                self.bank.angles(1)
-            } else {
-                [f64::NAN; 4]
-            },
-            bank_x_m: if self.run_bank {
-                self.bank.positions(0)
-            } else {
-                [f64::NAN; 3]
-            },
-            bank_y_m: if self.run_bank {
-                self.bank.positions(1)
-            } else {
-                [f64::NAN; 3]
-            },
+            bank_roll_rad: self.bank_or_nan(self.bank.angles(0)),
+            bank_pitch_rad: self.bank_or_nan(self.bank.angles(1)),
+            bank_x_m: self.bank_or_nan(self.bank.positions(0)),
+            bank_y_m: self.bank_or_nan(self.bank.positions(1)),
             gyro_rad_s: self.sensors.gyro.map(f64::from),
             accel_m_s2: self.sensors.accel_m_s2.map(f64::from),
             sonar_m: self.sensors.sonar_m.map_or(f64::NAN, f64::from),

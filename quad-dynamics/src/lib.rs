@@ -17,6 +17,7 @@ compile_error!(
 #[cfg(feature = "std")]
 extern crate std;
 
+mod air;
 mod euler_rates;
 mod model;
 mod motor;
@@ -24,7 +25,12 @@ mod params;
 mod rotation;
 mod rotor;
 mod state;
+mod wind;
 
+pub use air::{
+    AIR_DENSITY_SEA_LEVEL_KG_M3, AeroWrench, AirResistance, AirResistanceError,
+    HOVER_LINEAR_DRAG_N_S_M, ROTOR_HEIGHT_ABOVE_CG_M,
+};
 pub use euler_rates::RollPitchTrig;
 pub use model::{Model, StepError};
 pub use motor::{GearRatio, MotorMap, MotorMapError, rad_s_from_rpm, rpm_from_rad_s};
@@ -34,3 +40,7 @@ pub use params::{
 pub use rotation::{EulerAngles, RotationError, elementary_rotations, wrap_angle};
 pub use rotor::{Allocation, AllocationError, Motor, Spin, Wrench};
 pub use state::{EarthFrameDerivative, EarthFrameState, Input, State, StateDerivative};
+pub use wind::{
+    CosineGust, DrydenConfig, DrydenScales, DrydenTurbulence, W20_LIGHT_M_S, W20_MODERATE_M_S,
+    W20_SEVERE_M_S, Wind, WindError, WindStep, wind_axes_to_earth,
+};

@@ -24,13 +24,14 @@ use quad_control::{
     AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightLoops, FlightMode,
     ImuSample, PositionEstimate, PositionFilterKind, PositionFix, SetPoints,
 };
-use quad_dynamics::{ArDrone, EulerAngles, Input, Model, State};
+use quad_dynamics::{AirResistance, ArDrone, EulerAngles, Input, Model, State};
 use quad_estimators::CameraAxis;
 use quad_sensors::{
     Accelerometer, AccelerometerConfig, Altimeter, AltimeterConfig, BiasWalk, Gyro, GyroAxis,
     GyroConfig, Kinect, KinectAxis, KinectConfig, Reading,
 };
 
+use super::air::WindField;
 use super::bank::{BankConfig, FilterBank};
 use super::config::{ConfigError, Mode, check_range};
 use super::divergence::{Divergence, DivergenceReason, EnvelopeState, check_envelope};
@@ -193,6 +194,9 @@ pub struct Simulator {
     model: Model,
     state: State,
     input: Input,
+    wind: WindField,
+    /// The wind over the current plant tick, earth frame, m/s.
+    wind_m_s: Vector3<f64>,
     dt_s: f64,
     tick: u64,
     ticks: u64,
@@ -201,6 +205,8 @@ pub struct Simulator {
     accel: Accelerometer,
     altimeter: Altimeter,
     kinect: Kinect,
+    sonar_due: sensing::SensorDue,
+    camera_due: sensing::SensorDue,
     altimeter_cfg: AltimeterConfig,
     camera_axes: [CameraAxis; 2],
     imu_schedule: Schedule,
@@ -209,6 +215,8 @@ pub struct Simulator {
     camera_queue: std::collections::VecDeque<(f64, [f32; 2])>,
     sensors: SensorState,
     bank: FilterBank,
+    /// The bank runs: it is on and something records it.
+    run_bank: bool,
     last_imu_s: Option<f64>,
     last_controller_s: Option<f64>,
     controller: Controller,
@@ -250,7 +258,15 @@ impl Simulator {
         if let Some(d) = c.body_drag {
             vehicle.linear_drag_n_s_m = Some(Vector3::new(d.kx_n_s_m, d.ky_n_s_m, d.kz_n_s_m));
         }
-        let model = Model::new(vehicle).map_err(setup("quad-dynamics model"))?;
+        let air = c.drag.air_resistance(c.mode, &models.air_resistance);
+        let model = Model::new(vehicle)
+            .map_err(setup("quad-dynamics model"))?
+            .with_air_resistance(air)
+            .map_err(setup("quad-dynamics air resistance"))?;
+        let wind = WindField::new(&c.wind, c.seed).map_err(|message| SimError::Setup {
+            part: "quad-dynamics wind",
+            message,
+        })?;
         let at_rest = matches!(scenario.reference, Reference::AtRest);
         let preroll = c.mode == Mode::Realistic && !at_rest;
         let mut state = model.hover_state();
@@ -327,6 +343,8 @@ impl Simulator {
             model,
             state,
             input,
+            wind,
+            wind_m_s: Vector3::zeros(),
             dt_s,
             tick: 0,
             ticks,
@@ -335,6 +353,8 @@ impl Simulator {
             accel,
             altimeter,
             kinect,
+            sonar_due: sensing::SensorDue::new(models.altimeter.rate_hz),
+            camera_due: sensing::SensorDue::new(models.kinect.rate_hz),
             altimeter_cfg: models.altimeter,
             camera_axes,
             imu_schedule: Schedule::new(c.imu_rate_hz),
@@ -343,6 +363,7 @@ impl Simulator {
             camera_queue: std::collections::VecDeque::with_capacity(8),
             sensors: SensorState::default(),
             bank,
+            run_bank: c.filter_bank && c.record_rate_hz > 0.0,
             last_imu_s: None,
             last_controller_s: None,
             controller,
@@ -418,6 +439,7 @@ impl Simulator {
         }
         let tau = self.clock_s();
         let t = self.time_s();
+        self.wind_m_s = self.wind.at(tau, t);
         if self.tick == self.preroll_ticks
             && self.preroll_ticks > 0
             && let Controller::Realistic(fc) = &self.controller
@@ -457,7 +479,10 @@ impl Simulator {
             self.samples.push(s);
         }
         if !self.at_rest {
-            match self.model.step(&self.state, &self.input, self.dt_s) {
+            match self
+                .model
+                .step_in_wind(&self.state, &self.input, &self.wind_m_s, self.dt_s)
+            {
                 Ok(next) => self.state = next,
                 Err(e) => {
                     self.diverge("state", DivergenceReason::NonFinite, e.to_string());
@@ -510,17 +535,17 @@ impl Simulator {
         }
     }
 
-    /// Specific force in the body frame, m/s^2: `R^T (a - g)` with `g = (0, 0, -g)`; on the
-    /// floor the floor's reaction makes it `R^T (0, 0, g)`.
+    /// Specific force in the body frame, m/s^2: `R^T (a - g)` with `g = (0, 0, -g)`, which is
+    /// `(thrust + drag) / m` ([`Model::specific_force_body_in_wind`]); on the floor the
+    /// floor's reaction makes it `R^T (0, 0, g)`.
     fn specific_force(&self) -> [f32; 3] {
-        let g = self.model.params().gravity_m_s2;
-        let a = if self.on_the_floor() {
-            Vector3::zeros()
+        let f = if self.on_the_floor() {
+            let g = self.model.params().gravity_m_s2;
+            self.state.attitude.inverse() * Vector3::new(0.0, 0.0, g)
         } else {
-            let d = self.model.derivative(&self.state, &self.input);
-            d.acceleration_earth_m_s2(&self.state)
+            self.model
+                .specific_force_body_in_wind(&self.state, &self.input, &self.wind_m_s)
         };
-        let f = self.state.attitude.inverse() * (a + Vector3::new(0.0, 0.0, g));
         [f.x as f32, f.y as f32, f.z as f32]
     }
 }

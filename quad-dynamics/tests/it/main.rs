@@ -4,7 +4,10 @@
 //! package's integration tests link once, not once per file. Run one module with
 //! `cargo test -p quad-dynamics --test it MODULE::`.
 
+mod air;
 mod dynamics;
 mod params;
 mod rotation;
 mod rotor_motor;
+mod strategies;
+mod wind;

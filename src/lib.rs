@@ -7,5 +7,6 @@ pub use quad_dynamics as dynamics;
 pub use quad_estimators as estimators;
 pub use quad_sensors as sensors;
 
+pub mod ident;
 pub mod replay;
 pub mod sim;

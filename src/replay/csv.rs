@@ -83,6 +83,29 @@ pub enum CsvError {
         /// The value.
         value: f64,
     },
+    /// A value is outside the range its column allows (a driver navlog's throttle outside
+    /// `0..=1`, for example).
+    ValueOutOfRange {
+        /// 1-based line number.
+        row: usize,
+        /// Column name.
+        column: &'static str,
+        /// The value, in the column's own unit.
+        value: f64,
+        /// The allowed range, as text (`"0..=1"`).
+        range: &'static str,
+    },
+    /// A time column (a driver navlog's `ts`) does not increase strictly from the previous row.
+    TimeNotIncreasing {
+        /// 1-based line number.
+        row: usize,
+        /// Column name.
+        column: &'static str,
+        /// Time on the previous data row, s.
+        previous_s: f64,
+        /// Time on this row, s.
+        time_s: f64,
+    },
     /// The header is there but no data row follows.
     NoSamples,
     /// The log given to the writer is not valid.
@@ -133,6 +156,25 @@ impl fmt::Display for CsvError {
                 f,
                 "row {row}, column `{column}`: motor command {value} is outside 0..=1"
             ),
+            Self::ValueOutOfRange {
+                row,
+                column,
+                value,
+                range,
+            } => write!(
+                f,
+                "row {row}, column `{column}`: value {value} is outside {range}"
+            ),
+            Self::TimeNotIncreasing {
+                row,
+                column,
+                previous_s,
+                time_s,
+            } => write!(
+                f,
+                "row {row}, column `{column}`: time {time_s} s does not come after the previous \
+                 row's {previous_s} s (time must increase strictly)"
+            ),
             Self::NoSamples => write!(f, "the flight log CSV has a header but no data rows"),
             Self::InvalidLog(e) => write!(f, "invalid flight log: {e}"),
         }
@@ -156,7 +198,7 @@ impl From<io::Error> for CsvError {
 }
 
 /// Column indices of an optional group of `N` columns, if present.
-fn group<const N: usize>(
+pub(super) fn group<const N: usize>(
     row: usize,
     header: &[&str],
     names: [&'static str; N],
@@ -178,7 +220,7 @@ fn group<const N: usize>(
 }
 
 /// Parses one cell; `Ok(None)` for an empty cell.
-fn cell(row: usize, column: &'static str, text: &str) -> Result<Option<f64>, CsvError> {
+pub(super) fn cell(row: usize, column: &'static str, text: &str) -> Result<Option<f64>, CsvError> {
     if text.is_empty() {
         return Ok(None);
     }
@@ -192,7 +234,7 @@ fn cell(row: usize, column: &'static str, text: &str) -> Result<Option<f64>, Csv
 }
 
 /// Reads a group of `N` cells: all filled, all empty (`None`, allowed only if `optional`).
-fn cells<const N: usize>(
+pub(super) fn cells<const N: usize>(
     row: usize,
     cols: [usize; N],
     names: [&'static str; N],
@@ -216,6 +258,68 @@ fn cells<const N: usize>(
     Ok(Some(out))
 }
 
+/// The lines of a CSV text, numbered from 0.
+pub(super) type Lines<R> = core::iter::Enumerate<io::Lines<R>>;
+
+/// Skips an optional block of `#` comment lines (and blank lines) and returns the header line
+/// with its 1-based row number. A UTF-8 byte-order mark at the start is dropped.
+pub(super) fn read_header<R: BufRead>(lines: &mut Lines<R>) -> Result<(usize, String), CsvError> {
+    loop {
+        match lines.next() {
+            None => return Err(CsvError::NoHeader),
+            Some((index, line)) => {
+                let line = line?;
+                // A UTF-8 byte-order mark (spreadsheet exports write one) is not part of the text.
+                let line = if index == 0 {
+                    line.trim_start_matches('\u{feff}').to_owned()
+                } else {
+                    line
+                };
+                let t = line.trim();
+                if !t.is_empty() && !t.starts_with('#') {
+                    return Ok((index + 1, line));
+                }
+            }
+        }
+    }
+}
+
+/// Splits a header line into trimmed column names, refusing a name that appears twice.
+pub(super) fn split_header(row: usize, line: &str) -> Result<Vec<&str>, CsvError> {
+    let header: Vec<&str> = line.split(',').map(str::trim).collect();
+    for (i, h) in header.iter().enumerate() {
+        if header[..i].contains(h) {
+            return Err(CsvError::DuplicateColumn {
+                row,
+                column: (*h).to_owned(),
+            });
+        }
+    }
+    Ok(header)
+}
+
+/// The cells of one data row (`None` for a blank or `#` comment line), checked against the
+/// header's width.
+pub(super) fn row_fields(
+    row: usize,
+    line: &str,
+    width: usize,
+) -> Result<Option<Vec<&str>>, CsvError> {
+    let t = line.trim();
+    if t.is_empty() || t.starts_with('#') {
+        return Ok(None);
+    }
+    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    if fields.len() != width {
+        return Err(CsvError::FieldCount {
+            row,
+            expected: width,
+            found: fields.len(),
+        });
+    }
+    Ok(Some(fields))
+}
+
 /// Reads a flight log from CSV text; `name` becomes the legend label.
 ///
 /// The format: an optional block of `#` comment lines, a header line of column names, then one
@@ -235,6 +339,11 @@ fn cells<const N: usize>(
 /// but no `ref_z_m` is an error, and so is a row with some but not all cells of a group filled.
 /// Errors name the row (the 1-based line number in the file, as an editor shows it) and the column.
 /// A UTF-8 byte-order mark at the start of the text (spreadsheet exports write one) is skipped.
+///
+/// A file with the AR.Drone driver's navlog header (`tsrec,seq,ts,ax,...`; see
+/// [`read_navlog`](crate::replay::read_navlog)) is read as a navlog and converted: time `ts`,
+/// position `(0, 0, height_actual)`, the driver's attitude estimate, the height set point as
+/// the reference, and the motor commands from its mixing.
 ///
 /// # Errors
 /// A [`CsvError`] naming the row (1-based line number) and column of the first problem:
@@ -258,32 +367,11 @@ fn cells<const N: usize>(
 /// ```
 pub fn read_csv<R: BufRead>(reader: R, name: &str) -> Result<FlightLog, CsvError> {
     let mut lines = reader.lines().enumerate();
-    let (header_row, header_line) = loop {
-        match lines.next() {
-            None => return Err(CsvError::NoHeader),
-            Some((index, line)) => {
-                let line = line?;
-                // A UTF-8 byte-order mark (spreadsheet exports write one) is not part of the text.
-                let line = if index == 0 {
-                    line.trim_start_matches('\u{feff}').to_owned()
-                } else {
-                    line
-                };
-                let t = line.trim();
-                if !t.is_empty() && !t.starts_with('#') {
-                    break (index + 1, line);
-                }
-            }
-        }
-    };
-    let header: Vec<&str> = header_line.split(',').map(str::trim).collect();
-    for (i, h) in header.iter().enumerate() {
-        if header[..i].contains(h) {
-            return Err(CsvError::DuplicateColumn {
-                row: header_row,
-                column: (*h).to_owned(),
-            });
-        }
+    let (header_row, header_line) = read_header(&mut lines)?;
+    let header: Vec<&str> = split_header(header_row, &header_line)?;
+    if super::navlog::is_navlog_header(&header) {
+        let nav = super::navlog::read_navlog_rows(header_row, &header, lines)?;
+        return Ok(nav.to_flight_log(name));
     }
     let hr = header_row;
     let time = group(hr, &header, [TIME], true)?.unwrap_or_default();
@@ -297,18 +385,9 @@ pub fn read_csv<R: BufRead>(reader: R, name: &str) -> Result<FlightLog, CsvError
     for (index, line) in lines {
         let line = line?;
         let row = index + 1;
-        let t = line.trim();
-        if t.is_empty() || t.starts_with('#') {
+        let Some(fields) = row_fields(row, &line, header.len())? else {
             continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != header.len() {
-            return Err(CsvError::FieldCount {
-                row,
-                expected: header.len(),
-                found: fields.len(),
-            });
-        }
+        };
         let req =
             |cols, names| cells(row, cols, names, &fields, false).map(Option::unwrap_or_default);
         let [time_s] = req(time, [TIME])?;

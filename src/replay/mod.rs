@@ -6,7 +6,10 @@
 //!
 //! - [`FlightLog`] / [`FlightSample`]: the data of one flight (time, position, ZYX attitude;
 //!   optionally the reference, camera fixes and motor commands), in SI units, earth frame z up.
-//! - [`read_csv`] / [`write_csv`]: the log as CSV, with errors that name row and column.
+//! - [`read_csv`] / [`write_csv`]: the log as CSV, with errors that name row and column;
+//!   [`read_csv`] also reads the AR.Drone driver's own `navlog.csv` as it is.
+//! - [`read_navlog`] / [`write_navlog`]: the driver's navlog ([`Navlog`]), converted to SI at
+//!   this edge (G, deg/s, cm, degrees, motor fractions in the file).
 //! - [`write_html`]: one self-contained HTML file that plays up to [`MAX_FLIGHTS`] flights
 //!   overlaid in 3D (canvas 2D with its own projection, no network, no GPU needed).
 //! - [`write_gif`]: a short GIF animation of the same scene, rendered without a browser.
@@ -29,6 +32,7 @@ mod csv;
 mod gif;
 mod html;
 mod log;
+mod navlog;
 mod raster;
 mod scene;
 
@@ -36,4 +40,7 @@ pub use csv::{CsvError, read_csv, read_csv_file, write_csv, write_csv_file};
 pub use gif::{GifOptions, encode_gif, gif_frame_times, write_gif};
 pub use html::{CONTENT_SECURITY_POLICY, html_string, write_html};
 pub use log::{FlightLog, FlightSample, LogError};
+pub use navlog::{
+    NAVLOG_COLUMNS, Navlog, NavlogSample, mix, read_navlog, read_navlog_file, unmix, write_navlog,
+};
 pub use scene::{FLIGHT_COLORS, MAX_FLIGHTS, OptionError, OrbitCamera, ReplayError, ReplayOptions};

@@ -60,7 +60,7 @@ pub use metrics::{
 };
 pub use monte_carlo::{MetricStats, MonteCarlo, RunMetrics, monte_carlo};
 pub use plot::{Panel, PlotError, Series, write_svg};
-pub use record::{Outcome, Run, Sample, csv_columns};
+pub use record::{CsvFormat, Outcome, Run, Sample, csv_columns};
 pub use scenario::{
     CAMERA_CENTER_M, CAMERA_X_RANGE_M, CAMERA_Y_RANGE_M, GlobalFilter, HOVER_HEIGHT_M, LocalFilter,
     LocalStep, MetricsWindow, Reference, Scenario, Setpoint, Waypoint,

@@ -54,6 +54,9 @@ pub struct Sample {
     pub camera_fixes: u64,
     /// Rotor speeds, rad/s, motors 0..3 = front-left, front-right, rear-right, rear-left.
     pub rotor_rad_s: [f64; 4],
+    /// Commanded motor speeds, rad/s, motors 0..3 (what the controller sent at this sample;
+    /// equal to `rotor_rad_s` without a motor lag).
+    pub motor_command_rad_s: [f64; 4],
 }
 
 /// The CSV header, in the order of [`Sample::values`].
@@ -85,6 +88,7 @@ pub fn csv_columns() -> Vec<String> {
     c.push("sonar_m".into());
     c.extend(["camera_x_m", "camera_y_m", "camera_fixes"].map(String::from));
     c.extend((0..4).map(|i| format!("rotor{i}_rad_s")));
+    c.extend((0..4).map(|i| format!("motor{i}_cmd_rad_s")));
     c
 }
 
@@ -116,8 +120,22 @@ impl Sample {
         v.extend(self.camera_m);
         v.push(self.camera_fixes as f64);
         v.extend(self.rotor_rad_s);
+        v.extend(self.motor_command_rad_s);
         v
     }
+}
+
+/// The layout of a run's CSV ([`Run::write_csv_format`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum CsvFormat {
+    /// Every recorded value in SI units, the columns of [`csv_columns`].
+    #[default]
+    Simulator,
+    /// The AR.Drone driver's `navlog.csv` ([`crate::replay::write_navlog`]): what the driver
+    /// would have logged on this flight, so a simulated and a real flight go through the same
+    /// tools ([`Run::to_navlog`] says which value fills which column).
+    DriverNavlog,
 }
 
 /// How a run ended.
@@ -177,6 +195,81 @@ impl Run {
             writeln!(out, "{line}")?;
         }
         Ok(())
+    }
+
+    /// Write the samples as CSV in the given layout ([`CsvFormat::Simulator`] is
+    /// [`Run::write_csv`]).
+    ///
+    /// # Errors
+    /// The writer's I/O error.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_sim::replay::read_navlog;
+    /// use quad_sim::sim::{CsvFormat, Scenario, SimConfig, simulate};
+    /// let run = simulate(&Scenario::hover(SimConfig::perfect(), 0.5)).unwrap();
+    /// let mut text = Vec::new();
+    /// run.write_csv_format(&mut text, CsvFormat::DriverNavlog).unwrap();
+    /// let log = read_navlog(&text[..], "hover").unwrap();
+    /// assert_eq!(log.samples.len(), run.samples.len());
+    /// approx::assert_relative_eq!(log.samples[0].accel_m_s2[2], 9.81, max_relative = 1e-6);
+    /// ```
+    pub fn write_csv_format(&self, out: &mut impl Write, format: CsvFormat) -> io::Result<()> {
+        match format {
+            CsvFormat::Simulator => self.write_csv(out),
+            CsvFormat::DriverNavlog => {
+                crate::replay::write_navlog(&self.to_navlog(), out).map_err(|e| match e {
+                    crate::replay::CsvError::Io(e) => e,
+                    other => io::Error::other(other.to_string()),
+                })
+            }
+        }
+    }
+
+    /// The run as the driver's navlog would have logged it: `ts` the scenario time, `tsrec`
+    /// the time since the first sample, `seq` the sample index; the last gyro and
+    /// accelerometer readings; the fed-back estimates as the `*_actual` columns (height,
+    /// vertical speed, roll, pitch, yaw); the references as the set points; and the commanded
+    /// motor speeds through the thesis' motor map as motor fractions (`command / 511`), split
+    /// into throttle and adjustments by the inverse of the driver's mixing
+    /// ([`crate::replay::unmix`]). A non-finite value (a sonar height out of range) is written
+    /// as 0.
+    pub fn to_navlog(&self) -> crate::replay::Navlog {
+        let map = quad_dynamics::MotorMap::<f64>::thesis();
+        let t0 = self.samples.first().map_or(0.0, |s| s.t_s);
+        let fin = |v: f64| if v.is_finite() { v } else { 0.0 };
+        let samples = self
+            .samples
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let fractions = s.motor_command_rad_s.map(|w| {
+                    map.saturating_command_from_motor_speed_rad_s(w)
+                        .map_or(0.0, |(c, _)| c)
+                        .clamp(0.0, 511.0)
+                        / 511.0
+                });
+                let (throttle, adjustment) = crate::replay::unmix(fractions);
+                crate::replay::NavlogSample {
+                    record_time_s: s.t_s - t0,
+                    seq: k as f64,
+                    time_s: s.t_s,
+                    accel_m_s2: s.accel_m_s2,
+                    gyro_rad_s: s.gyro_rad_s,
+                    vertical_speed_m_s: fin(s.est_velocity_m_s[2]),
+                    height_setpoint_m: fin(s.ref_position_m[2]),
+                    height_m: fin(s.est_position_m[2]),
+                    throttle: throttle.clamp(0.0, 1.0),
+                    setpoint_rad: s.ref_euler_rad.map(fin),
+                    estimate_rad: s.est_euler_rad.map(fin),
+                    adjustment,
+                }
+            })
+            .collect();
+        crate::replay::Navlog {
+            name: self.scenario.name.clone(),
+            samples,
+        }
     }
 
     /// The run as a replay flight log ([`crate::replay::FlightLog`]) named `name`: time, true

@@ -5,6 +5,7 @@
 //! `cargo test -p quad-sim --test it MODULE::`.
 
 mod errata;
+mod ident;
 mod replay_browser;
 mod replay_csv;
 mod replay_gif;

@@ -138,6 +138,10 @@ impl Simulator {
             camera_m: self.sensors.camera_m.map_or(nan2, |c| c.map(f64::from)),
             camera_fixes: self.sensors.camera_fixes,
             rotor_rad_s: rotor,
+            motor_command_rad_s: match self.input {
+                Input::MotorSpeedRadS(w) => w,
+                Input::Wrench(_) => self.state.motor_speed_rad_s,
+            },
         }
     }
 }

@@ -47,6 +47,9 @@
 //! velocity, which the kinematics cannot see); little yaw rate within a window (the anchoring
 //! attitude's error is absorbed as a ramp only while the body does not turn under it).
 
+mod compare;
+mod excitation;
+mod log;
 mod motor;
 mod regression;
 mod rotor_drag;
@@ -55,7 +58,9 @@ use core::fmt;
 
 use quad_dynamics::ArDrone;
 
-pub use motor::MotorFit;
+pub use compare::{COMPARED_FILTERS, EstimatorComparison, compare_estimators};
+pub use excitation::{EXCITATION_HEIGHT_STEP_M, EXCITATION_TILT_RAD, excitation_scenario};
+pub use log::{SIM_IDENT_COLUMNS, read_ident_csv, read_ident_csv_file};
 
 /// One logged sample, SI units, body frame x forward, y left, z up.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -6,17 +6,17 @@ use super::{IdentError, IdentSample, ParameterEstimate};
 
 /// The motor stage's result.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MotorFit {
+pub(super) struct MotorFit {
     /// `k_T`, N s^2/rad^2 (motor shaft).
-    pub thrust_coefficient: ParameterEstimate,
+    pub(super) thrust_coefficient: ParameterEstimate,
     /// `tau`, s.
-    pub time_constant: ParameterEstimate,
+    pub(super) time_constant: ParameterEstimate,
     /// `tau` as found, s (the value the later stages use).
-    pub tau_s: f64,
+    pub(super) tau_s: f64,
     /// Accelerometer z offset, m/s^2.
-    pub accel_z_bias_m_s2: f64,
+    pub(super) accel_z_bias_m_s2: f64,
     /// Residual standard deviation, m/s^2.
-    pub residual_m_s2: f64,
+    pub(super) residual_m_s2: f64,
 }
 
 /// The motor speeds at each sample time under a first-order lag of time constant `tau_s`,

@@ -198,7 +198,7 @@ impl From<io::Error> for CsvError {
 }
 
 /// Column indices of an optional group of `N` columns, if present.
-pub(super) fn group<const N: usize>(
+pub(crate) fn group<const N: usize>(
     row: usize,
     header: &[&str],
     names: [&'static str; N],
@@ -220,7 +220,7 @@ pub(super) fn group<const N: usize>(
 }
 
 /// Parses one cell; `Ok(None)` for an empty cell.
-pub(super) fn cell(row: usize, column: &'static str, text: &str) -> Result<Option<f64>, CsvError> {
+pub(crate) fn cell(row: usize, column: &'static str, text: &str) -> Result<Option<f64>, CsvError> {
     if text.is_empty() {
         return Ok(None);
     }
@@ -234,7 +234,7 @@ pub(super) fn cell(row: usize, column: &'static str, text: &str) -> Result<Optio
 }
 
 /// Reads a group of `N` cells: all filled, all empty (`None`, allowed only if `optional`).
-pub(super) fn cells<const N: usize>(
+pub(crate) fn cells<const N: usize>(
     row: usize,
     cols: [usize; N],
     names: [&'static str; N],
@@ -259,11 +259,11 @@ pub(super) fn cells<const N: usize>(
 }
 
 /// The lines of a CSV text, numbered from 0.
-pub(super) type Lines<R> = core::iter::Enumerate<io::Lines<R>>;
+pub(crate) type Lines<R> = core::iter::Enumerate<io::Lines<R>>;
 
 /// Skips an optional block of `#` comment lines (and blank lines) and returns the header line
 /// with its 1-based row number. A UTF-8 byte-order mark at the start is dropped.
-pub(super) fn read_header<R: BufRead>(lines: &mut Lines<R>) -> Result<(usize, String), CsvError> {
+pub(crate) fn read_header<R: BufRead>(lines: &mut Lines<R>) -> Result<(usize, String), CsvError> {
     loop {
         match lines.next() {
             None => return Err(CsvError::NoHeader),
@@ -285,7 +285,7 @@ pub(super) fn read_header<R: BufRead>(lines: &mut Lines<R>) -> Result<(usize, St
 }
 
 /// Splits a header line into trimmed column names, refusing a name that appears twice.
-pub(super) fn split_header(row: usize, line: &str) -> Result<Vec<&str>, CsvError> {
+pub(crate) fn split_header(row: usize, line: &str) -> Result<Vec<&str>, CsvError> {
     let header: Vec<&str> = line.split(',').map(str::trim).collect();
     for (i, h) in header.iter().enumerate() {
         if header[..i].contains(h) {
@@ -300,7 +300,7 @@ pub(super) fn split_header(row: usize, line: &str) -> Result<Vec<&str>, CsvError
 
 /// The cells of one data row (`None` for a blank or `#` comment line), checked against the
 /// header's width.
-pub(super) fn row_fields(
+pub(crate) fn row_fields(
     row: usize,
     line: &str,
     width: usize,

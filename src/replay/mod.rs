@@ -37,10 +37,12 @@ mod raster;
 mod scene;
 
 pub use csv::{CsvError, read_csv, read_csv_file, write_csv, write_csv_file};
+pub(crate) use csv::{cell, read_header, row_fields, split_header};
 pub use gif::{GifOptions, encode_gif, gif_frame_times, write_gif};
 pub use html::{CONTENT_SECURITY_POLICY, html_string, write_html};
 pub use log::{FlightLog, FlightSample, LogError};
 pub use navlog::{
     NAVLOG_COLUMNS, Navlog, NavlogSample, mix, read_navlog, read_navlog_file, unmix, write_navlog,
 };
+pub(crate) use navlog::{is_navlog_header, read_navlog_rows};
 pub use scene::{FLIGHT_COLORS, MAX_FLIGHTS, OptionError, OrbitCamera, ReplayError, ReplayOptions};

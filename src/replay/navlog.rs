@@ -59,8 +59,8 @@ pub const NAVLOG_COLUMNS: [&str; 22] = [
     "yaw_throttle_adj",
 ];
 
-/// 1 G in m/s^2, the driver's (and quad-sensors') value.
-const G_M_S2: f64 = quad_sensors::ONE_G_M_S2 as f64;
+/// 1 G in m/s^2, the driver's value (`quad_dynamics::GRAVITY_M_S2`, 9.81 exactly in f64).
+const G_M_S2: f64 = quad_dynamics::GRAVITY_M_S2;
 /// Metres per centimetre.
 const M_PER_CM: f64 = 0.01;
 
@@ -179,12 +179,12 @@ impl Navlog {
 }
 
 /// True when a header carries every column of the driver's navlog.
-pub(super) fn is_navlog_header(header: &[&str]) -> bool {
+pub(crate) fn is_navlog_header(header: &[&str]) -> bool {
     NAVLOG_COLUMNS.iter().all(|c| header.contains(c))
 }
 
 /// Reads the data rows of a navlog whose header (at `header_row`) is already split.
-pub(super) fn read_navlog_rows<R: BufRead>(
+pub(crate) fn read_navlog_rows<R: BufRead>(
     header_row: usize,
     header: &[&str],
     lines: Lines<R>,

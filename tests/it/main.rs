@@ -6,6 +6,7 @@
 
 mod errata;
 mod ident;
+mod ident_navlog;
 mod replay_browser;
 mod replay_csv;
 mod replay_gif;

@@ -170,7 +170,18 @@ fn synthetic_flight_with_noise_within_five_percent() {
     let fit = identify(&samples, &IdentConfig::default()).unwrap();
     let err = relative_errors(&fit);
     println!("{fit:#?}\nrelative errors {err:?}");
-    for (name, e) in ["k_T", "tau", "mu_x", "mu_y", "k_m"].iter().zip(err) {
+    let se = [
+        fit.thrust_coefficient_n_s2,
+        fit.motor_time_constant_s,
+        fit.rotor_drag_x_n_s2_per_m_rad,
+        fit.rotor_drag_y_n_s2_per_m_rad,
+        fit.flapping_moment_n_m_s2_per_m_rad,
+    ]
+    .map(|p| p.relative_std_error());
+    for ((name, e), s) in ["k_T", "tau", "mu_x", "mu_y", "k_m"].iter().zip(err).zip(se) {
         assert!(e < 0.05, "{name}: relative error {e}");
+        // The standard errors are honest: with unbiased estimates and right standard errors a
+        // miss beyond 4 of them has a chance below 1e-4 (one seeded flight).
+        assert!(e < 4.0 * s, "{name}: error {e} against standard error {s}");
     }
 }

@@ -9,14 +9,21 @@ pub const EXCITATION_TILT_RAD: f64 = 6.0 * core::f64::consts::PI / 180.0;
 /// Height set points of the excitation: 1.0 m +- this, m.
 pub const EXCITATION_HEIGHT_STEP_M: f64 = 0.3;
 
+/// The excursion limit of the excitation flight, m (see [`excitation_scenario`]).
+pub const EXCITATION_MAX_EXCURSION_M: f64 = 500.0;
+
 /// A flight that excites every identified parameter, flown on the local loop (no camera):
 ///
-/// - roll and pitch set points, each an independent pseudo-random binary sequence between
-///   `+-EXCITATION_TILT_RAD` (6 degrees) with holds drawn uniformly from 0.5 to 2.5 s (longer
-///   than the drag time constant `m / (mu S)`, about 2 s, so the velocity both settles and
-///   reverses; the signs random, so the drone wanders rather than runs away);
+/// - roll and pitch set points, each an independent pseudo-random binary sequence switching
+///   between `+-EXCITATION_TILT_RAD` (6 degrees) after holds drawn uniformly from 0.5 to 2.5 s
+///   (around the drag time constant `m / (mu S)`, about 2 s, so the velocity both builds and
+///   reverses); the sign alternates at each switch and each + and - pair shares its hold, so
+///   the tilt averages to zero over each pair and the drone stays within some metres of its
+///   start instead of drifting away;
 /// - the height set point stepping between 0.7 and 1.3 m every 4 s (the thrust, for `k_T`);
-/// - yaw held at 0 (the kinematic windows of the identification assume little yaw rate).
+/// - yaw held at 0 (the kinematic windows of the identification assume little yaw rate);
+/// - the horizontal excursion limit raised to [`EXCITATION_MAX_EXCURSION_M`] (no position
+///   loop: the drone wanders).
 ///
 /// The motor commands the controller sends in response carry the fast content that shows
 /// the motor lag. Recorded at the controller rate (one sample per control step, as a driver
@@ -45,9 +52,19 @@ pub fn excitation_scenario(mut config: SimConfig, duration_s: f64, seed: u64) ->
     let mut events: Vec<(f64, usize, f64)> = Vec::new();
     for channel in 0..2 {
         let mut t = 1.0 + 0.5 * channel as f64;
-        while t < duration_s {
-            events.push((t, channel, sign(uniform()) * EXCITATION_TILT_RAD));
-            t += 0.5 + 2.0 * uniform();
+        let mut level = sign(uniform());
+        let mut hold = 0.0;
+        for k in 0.. {
+            if t >= duration_s {
+                break;
+            }
+            events.push((t, channel, level * EXCITATION_TILT_RAD));
+            level = -level;
+            // One hold for each +- pair: the tilt averages to zero over the pair.
+            if k % 2 == 0 {
+                hold = 0.5 + 2.0 * uniform();
+            }
+            t += hold;
         }
     }
     let mut t = 4.0;
@@ -81,6 +98,14 @@ pub fn excitation_scenario(mut config: SimConfig, duration_s: f64, seed: u64) ->
         steps.push(current);
     }
     config.record_rate_hz = config.controller_rate_hz;
+    // The local loop holds no position, and a small tilt offset of the fed-back attitude
+    // estimate makes the drone drift at a few tenths of a metre per second: in a minute it can
+    // pass the default 50 m excursion limit of an indoor experiment. This flight is in open
+    // air.
+    config.limits.max_excursion_m = config
+        .limits
+        .max_excursion_m
+        .max(EXCITATION_MAX_EXCURSION_M);
     config.seed = seed;
     Scenario {
         name: "identification_excitation".into(),

@@ -178,7 +178,11 @@ fn synthetic_flight_with_noise_within_five_percent() {
         fit.flapping_moment_n_m_s2_per_m_rad,
     ]
     .map(|p| p.relative_std_error());
-    for ((name, e), s) in ["k_T", "tau", "mu_x", "mu_y", "k_m"].iter().zip(err).zip(se) {
+    for ((name, e), s) in ["k_T", "tau", "mu_x", "mu_y", "k_m"]
+        .iter()
+        .zip(err)
+        .zip(se)
+    {
         assert!(e < 0.05, "{name}: relative error {e}");
         // The standard errors are honest: with unbiased estimates and right standard errors a
         // miss beyond 4 of them has a chance below 1e-4 (one seeded flight).

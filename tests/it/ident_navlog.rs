@@ -241,13 +241,13 @@ fn estimator_comparison_on_a_navlog() {
     println!("{cmp}");
     assert!(cmp.samples > 100);
     // The run's controller flew the high-pass gyro filter (the thesis' default), which the
-    // accelerometer does not correct; without drag the accelerometer reads no tilt during the
-    // step, so the accelerometer-aided filters part from it by up to the step itself
-    // (0.15 rad), on pitch, not on roll.
+    // accelerometer does not correct; during the pitch step the accelerometer reads the tilt
+    // only as the drag builds with the speed, so the accelerometer-aided filters part from it
+    // by up to the step itself (0.15 rad) on pitch, and by much less on roll.
     for rms in cmp.roll_rms_rad.iter().chain(&cmp.pitch_rms_rad) {
         assert!(rms.is_finite() && *rms < 0.15, "{cmp}");
     }
-    assert!(cmp.roll_rms_rad.iter().all(|r| *r < 0.01), "{cmp}");
+    assert!(cmp.roll_rms_rad.iter().all(|r| *r < 0.02), "{cmp}");
     // Compared with a log whose estimates are our complementary filter's own, that filter's
     // difference vanishes and the others' do not.
     let mut own = log.clone();

@@ -7,6 +7,7 @@
 mod errata;
 mod ident;
 mod ident_navlog;
+mod ident_sim;
 mod replay_browser;
 mod replay_csv;
 mod replay_gif;

@@ -1,0 +1,97 @@
+//! The identification's round trip through the simulator: the documented excitation flown in
+//! the realistic loop with air resistance and a motor lag, logged as the driver logs it, read
+//! back and identified.
+
+use quad_sim::ident::{
+    IdentConfig, Identified, excitation_scenario, ideal_imu, identify, read_ident_csv,
+};
+use quad_sim::sim::{CsvFormat, Models, SimConfig, simulate_with};
+
+/// The motor time constant the round trip flies with, s (the thesis identifies none).
+const TAU_S: f64 = 0.03;
+
+fn models(noisy: bool) -> Models {
+    let mut m = Models::experiments();
+    m.vehicle.motor_time_constant_s = Some(TAU_S);
+    if !noisy {
+        ideal_imu(&mut m);
+    }
+    m
+}
+
+/// Flies 60 s of the excitation, writes its navlog, reads it back and identifies.
+fn round_trip(noisy: bool, seed: u64) -> (Identified, Models) {
+    let models = models(noisy);
+    let run = simulate_with(
+        &excitation_scenario(SimConfig::realistic(seed), 60.0, seed),
+        &models,
+    )
+    .unwrap();
+    assert!(run.completed(), "{:?}", run.outcome);
+    let mut text = Vec::new();
+    run.write_csv_format(&mut text, CsvFormat::DriverNavlog)
+        .unwrap();
+    let samples = read_ident_csv(&text[..]).unwrap();
+    (identify(&samples, &IdentConfig::default()).unwrap(), models)
+}
+
+fn errors(fit: &Identified, m: &Models) -> [(&'static str, f64, f64); 5] {
+    let air = m.air_resistance;
+    let row = |name, p: quad_sim::ident::ParameterEstimate, truth: f64| {
+        (name, (p.value - truth) / truth, p.std_error / truth)
+    };
+    [
+        row(
+            "k_T",
+            fit.thrust_coefficient_n_s2,
+            m.vehicle.motor_thrust_coefficient(),
+        ),
+        row("tau", fit.motor_time_constant_s, TAU_S),
+        row(
+            "mu_x",
+            fit.rotor_drag_x_n_s2_per_m_rad,
+            air.rotor_drag_x_n_s2_per_m_rad,
+        ),
+        row(
+            "mu_y",
+            fit.rotor_drag_y_n_s2_per_m_rad,
+            air.rotor_drag_y_n_s2_per_m_rad,
+        ),
+        row(
+            "k_m",
+            fit.flapping_moment_n_m_s2_per_m_rad,
+            air.flapping_moment_n_m_s2_per_m_rad,
+        ),
+    ]
+}
+
+#[test]
+fn noisy_flight_within_five_percent() {
+    let (fit, m) = round_trip(true, 11);
+    for (name, err, se) in errors(&fit, &m) {
+        println!(
+            "{name}: error {:+.3} %, standard error {:.3} %",
+            100.0 * err,
+            100.0 * se
+        );
+        assert!(err.abs() < 0.05, "{name}: {err}");
+        // Honest standard errors: a miss beyond 4 of them has a chance below 1e-4.
+        assert!(
+            err.abs() < 4.0 * se,
+            "{name}: error {err} against standard error {se}"
+        );
+    }
+}
+
+#[test]
+fn flight_without_sensor_noise_within_half_a_percent() {
+    let (fit, m) = round_trip(false, 12);
+    for (name, err, se) in errors(&fit, &m) {
+        println!(
+            "{name}: error {:+.4} %, standard error {:.4} %",
+            100.0 * err,
+            100.0 * se
+        );
+        assert!(err.abs() < 0.005, "{name}: {err}");
+    }
+}

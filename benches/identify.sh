@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Measures the identification's speed (benches/identify.rs, criterion) and writes the figures
-# into docs/results.md, section `identification` (benches/results.py).
+# Measures the identification's speed (benches/identify.rs, criterion) and its round trips
+# through the simulator (the example `identify`, noisy and with ideal inertial sensors), and
+# writes the figures into docs/results.md, section `identification` (benches/results.py).
 #
 #     bash benches/identify.sh
 set -euo pipefail
@@ -10,7 +11,12 @@ command="bash benches/identify.sh"
 load_before=$(cut -d' ' -f1 /proc/loadavg)
 cargo bench --locked -p quad-sim --bench identify
 load_after=$(cut -d' ' -f1 /proc/loadavg)
-python3 - "$target/criterion" "$load_before" "$load_after" <<'PY' | python3 benches/results.py identification "$command"
+noisy=$(mktemp)
+ideal=$(mktemp)
+trap 'rm -f "$noisy" "$ideal"' EXIT
+cargo run --locked --release --example identify > "$noisy"
+cargo run --locked --release --example identify -- --ideal > "$ideal"
+python3 - "$target/criterion" "$load_before" "$load_after" "$noisy" "$ideal" <<'PY' | python3 benches/results.py identification "$command"
 import json, pathlib, sys
 
 root = pathlib.Path(sys.argv[1])
@@ -26,4 +32,24 @@ print("|---|---|")
 print(f"| `identify` on the 60 s excitation flight (12,000 samples at 200 Hz; k_T, tau, mu_x, mu_y, k_m with standard errors), one thread (issue 16: under 2 s) | {mean_ns('identify', 'excitation_60s') / 1e6:.1f} ms |")
 print(f"| reading its driver navlog (`read_ident_csv`) | {mean_ns('identify', 'read_navlog_60s') / 1e6:.1f} ms |")
 print(f"| load average before, after (other work on the machine slows every figure) | {sys.argv[2]}, {sys.argv[3]} |")
+print()
+print("Round trip: the 60 s excitation flown in the realistic simulator (drag `AirResistance::ar_drone_estimate`, motor lag 30 ms),")
+print("its driver navlog written and read back, identified (`cargo run --release --example identify [-- --ideal]`). Issue 16: within 5 %, 0.5 % without sensor noise.")
+print()
+print("| parameter | noisy sensors: estimate +/- standard error, error | ideal inertial sensors: error |")
+print("|---|---|---|")
+
+
+def rows(path):
+    out = {}
+    for line in open(path):
+        parts = line.split()
+        if parts and parts[0] in ("k_T", "tau", "mu_x", "mu_y", "k_m"):
+            out[parts[0]] = (" ".join(parts[1:4]), parts[-2].rstrip(","), line.strip().split("error ")[-1])
+    return out
+
+
+noisy, ideal = rows(sys.argv[4]), rows(sys.argv[5])
+for name in ("k_T", "tau", "mu_x", "mu_y", "k_m"):
+    print(f"| `{name}` | {noisy[name][0]}, {noisy[name][2]} | {ideal[name][2]} |")
 PY

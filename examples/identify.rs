@@ -21,8 +21,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use quad_sim::ident::{
-    IdentConfig, Identified, ParameterEstimate, compare_estimators, excitation_scenario, ideal_imu,
-    identify, read_ident_csv_file,
+    IdentConfig, Identified, ParameterEstimate, compare_estimators, excitation_scenario, identify,
+    read_ident_csv_file,
 };
 use quad_sim::replay::read_navlog_file;
 use quad_sim::sim::{BankConfig, CsvFormat, Models, SimConfig, example_target_dir, simulate_with};
@@ -44,7 +44,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
             let mut models = Models::experiments();
             models.vehicle.motor_time_constant_s = Some(SIM_MOTOR_TAU_S);
             if ideal {
-                ideal_imu(&mut models);
+                models.ideal_sensors();
             }
             let scenario = excitation_scenario(SimConfig::realistic(1), 60.0, 1);
             let run = simulate_with(&scenario, &models)?;
@@ -114,7 +114,7 @@ fn print_fit(fit: &Identified, truth: Option<[f64; 5]>) {
         let rel = 100.0 * p.relative_std_error();
         match truth {
             Some(t) => println!(
-                "{name:<5} {p}  ({rel:.2} %)  {unit:<16} true {:.5e}, error {:+.2} %",
+                "{name:<5} {p}  ({rel:.2} %)  {unit:<16} true {:.5e}, error {:+.4} %",
                 t[i],
                 100.0 * (p.value - t[i]) / t[i]
             ),

@@ -1,8 +1,6 @@
 //! The documented excitation for the identification: attitude PRBS and height steps.
 
-use quad_sensors::{BiasWalk, GyroAxis};
-
-use crate::sim::{LocalFilter, LocalStep, MetricsWindow, Models, Reference, Scenario, SimConfig};
+use crate::sim::{LocalFilter, LocalStep, MetricsWindow, Reference, Scenario, SimConfig};
 
 /// Roll and pitch set points of the excitation: +-6 degrees, rad.
 pub const EXCITATION_TILT_RAD: f64 = 6.0 * core::f64::consts::PI / 180.0;
@@ -118,22 +116,4 @@ pub fn excitation_scenario(mut config: SimConfig, duration_s: f64, seed: u64) ->
         metrics: MetricsWindow { from_s: 0.0 },
         config,
     }
-}
-
-/// Makes the inertial sensors of `models` ideal (the gyro without bias, drift or noise; the
-/// accelerometer without bias, noise, range or quantisation), for the noise-free round trip of
-/// the identification. The sonar and the camera, which the identification does not read, are
-/// left as they are.
-pub fn ideal_imu(models: &mut Models) {
-    let axis = GyroAxis {
-        constant_bias_rad_s: 0.0,
-        bias_drift_rad_s2: 0.0,
-        angle_random_walk_rad_sqrt_s: 0.0,
-        bias_walk: BiasWalk::None,
-    };
-    models.gyro.axes = [axis; 3];
-    models.accelerometer.bias_g = [0.0; 3];
-    models.accelerometer.noise_std_g = [0.0; 3];
-    models.accelerometer.range_g = None;
-    models.accelerometer.lsb_g = None;
 }

@@ -5,7 +5,8 @@ use std::path::Path;
 
 use super::IdentSample;
 use crate::replay::{
-    CsvError, cell, is_navlog_header, read_header, read_navlog_rows, row_fields, split_header,
+    CsvError, check_time_increasing, finite_cells, group, is_navlog_header, read_header,
+    read_navlog_rows, row_fields, split_header,
 };
 
 /// The simulator's columns the identification reads ([`crate::sim::csv_columns`]), in the
@@ -61,16 +62,7 @@ pub fn read_ident_csv<R: BufRead>(reader: R) -> Result<Vec<IdentSample>, CsvErro
         let log = read_navlog_rows(header_row, &header, lines)?;
         return Ok(super::samples_from_navlog(&log));
     }
-    let mut cols = [0usize; 14];
-    for (i, name) in SIM_IDENT_COLUMNS.iter().enumerate() {
-        cols[i] = header
-            .iter()
-            .position(|h| h == name)
-            .ok_or(CsvError::MissingColumn {
-                row: header_row,
-                column: name,
-            })?;
-    }
+    let cols = group(header_row, &header, SIM_IDENT_COLUMNS, true)?.unwrap_or([0; 14]);
     let mut out: Vec<IdentSample> = Vec::new();
     for (index, line) in lines {
         let line = line?;
@@ -78,29 +70,8 @@ pub fn read_ident_csv<R: BufRead>(reader: R) -> Result<Vec<IdentSample>, CsvErro
         let Some(fields) = row_fields(row, &line, header.len())? else {
             continue;
         };
-        let mut v = [0.0f64; 14];
-        for (i, name) in SIM_IDENT_COLUMNS.iter().enumerate() {
-            let x = cell(row, name, fields[cols[i]])?
-                .ok_or(CsvError::EmptyCell { row, column: name })?;
-            if !x.is_finite() {
-                return Err(CsvError::NonFinite {
-                    row,
-                    column: name,
-                    value: x,
-                });
-            }
-            v[i] = x;
-        }
-        if let Some(p) = out.last()
-            && v[0] <= p.time_s
-        {
-            return Err(CsvError::TimeNotIncreasing {
-                row,
-                column: "t_s",
-                previous_s: p.time_s,
-                time_s: v[0],
-            });
-        }
+        let v = finite_cells(row, cols, SIM_IDENT_COLUMNS, &fields)?;
+        check_time_increasing(row, "t_s", out.last().map(|p| p.time_s), v[0])?;
         out.push(IdentSample {
             time_s: v[0],
             accel_m_s2: [v[1], v[2], v[3]],

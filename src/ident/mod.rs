@@ -61,7 +61,6 @@ use quad_dynamics::ArDrone;
 pub use compare::{COMPARED_FILTERS, EstimatorComparison, compare_estimators};
 pub use excitation::{
     EXCITATION_HEIGHT_STEP_M, EXCITATION_MAX_EXCURSION_M, EXCITATION_TILT_RAD, excitation_scenario,
-    ideal_imu,
 };
 pub use log::{SIM_IDENT_COLUMNS, read_ident_csv, read_ident_csv_file};
 

@@ -258,6 +258,44 @@ pub(crate) fn cells<const N: usize>(
     Ok(Some(out))
 }
 
+/// The cells of `names` (at `cols`) in one row as finite numbers: every cell required.
+pub(crate) fn finite_cells<const N: usize>(
+    row: usize,
+    cols: [usize; N],
+    names: [&'static str; N],
+    fields: &[&str],
+) -> Result<[f64; N], CsvError> {
+    let v = cells(row, cols, names, fields, false)?.unwrap_or([0.0; N]);
+    for (value, column) in v.iter().zip(names) {
+        if !value.is_finite() {
+            return Err(CsvError::NonFinite {
+                row,
+                column,
+                value: *value,
+            });
+        }
+    }
+    Ok(v)
+}
+
+/// Refuses a time `time_s` (column `column`) that does not come after `previous_s`.
+pub(crate) fn check_time_increasing(
+    row: usize,
+    column: &'static str,
+    previous_s: Option<f64>,
+    time_s: f64,
+) -> Result<(), CsvError> {
+    match previous_s {
+        Some(previous_s) if time_s <= previous_s => Err(CsvError::TimeNotIncreasing {
+            row,
+            column,
+            previous_s,
+            time_s,
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// The lines of a CSV text, numbered from 0.
 pub(crate) type Lines<R> = core::iter::Enumerate<io::Lines<R>>;
 

@@ -37,7 +37,9 @@ mod raster;
 mod scene;
 
 pub use csv::{CsvError, read_csv, read_csv_file, write_csv, write_csv_file};
-pub(crate) use csv::{cell, read_header, row_fields, split_header};
+pub(crate) use csv::{
+    check_time_increasing, finite_cells, group, read_header, row_fields, split_header,
+};
 pub use gif::{GifOptions, encode_gif, gif_frame_times, write_gif};
 pub use html::{CONTENT_SECURITY_POLICY, html_string, write_html};
 pub use log::{FlightLog, FlightSample, LogError};

@@ -30,7 +30,10 @@
 use std::io::{self, BufRead, Write};
 use std::path::Path;
 
-use super::csv::{CsvError, Lines, cell, read_header, row_fields, split_header};
+use super::csv::{
+    CsvError, Lines, check_time_increasing, finite_cells, group, read_header, row_fields,
+    split_header,
+};
 use super::{FlightLog, FlightSample};
 
 /// The driver's navlog header, in its order.
@@ -189,16 +192,7 @@ pub(crate) fn read_navlog_rows<R: BufRead>(
     header: &[&str],
     lines: Lines<R>,
 ) -> Result<Navlog, CsvError> {
-    let mut cols = [0usize; 22];
-    for (i, name) in NAVLOG_COLUMNS.iter().enumerate() {
-        cols[i] = header
-            .iter()
-            .position(|h| h == name)
-            .ok_or(CsvError::MissingColumn {
-                row: header_row,
-                column: name,
-            })?;
-    }
+    let cols = group(header_row, header, NAVLOG_COLUMNS, true)?.unwrap_or([0; 22]);
     let mut log = Navlog::default();
     for (index, line) in lines {
         let line = line?;
@@ -206,19 +200,7 @@ pub(crate) fn read_navlog_rows<R: BufRead>(
         let Some(fields) = row_fields(row, &line, header.len())? else {
             continue;
         };
-        let mut v = [0.0f64; 22];
-        for (i, name) in NAVLOG_COLUMNS.iter().enumerate() {
-            let x = cell(row, name, fields[cols[i]])?
-                .ok_or(CsvError::EmptyCell { row, column: name })?;
-            if !x.is_finite() {
-                return Err(CsvError::NonFinite {
-                    row,
-                    column: name,
-                    value: x,
-                });
-            }
-            v[i] = x;
-        }
+        let v = finite_cells(row, cols, NAVLOG_COLUMNS, &fields)?;
         if !(0.0..=1.0).contains(&v[12]) {
             return Err(CsvError::ValueOutOfRange {
                 row,
@@ -227,16 +209,7 @@ pub(crate) fn read_navlog_rows<R: BufRead>(
                 range: "0..=1",
             });
         }
-        if let Some(p) = log.samples.last()
-            && v[2] <= p.time_s
-        {
-            return Err(CsvError::TimeNotIncreasing {
-                row,
-                column: "ts",
-                previous_s: p.time_s,
-                time_s: v[2],
-            });
-        }
+        check_time_increasing(row, "ts", log.samples.last().map(|p| p.time_s), v[2])?;
         let deg = |x: f64| x.to_radians();
         log.samples.push(NavlogSample {
             record_time_s: v[0],

@@ -2,9 +2,7 @@
 //! the realistic loop with air resistance and a motor lag, logged as the driver logs it, read
 //! back and identified.
 
-use quad_sim::ident::{
-    IdentConfig, Identified, excitation_scenario, ideal_imu, identify, read_ident_csv,
-};
+use quad_sim::ident::{IdentConfig, Identified, excitation_scenario, identify, read_ident_csv};
 use quad_sim::sim::{CsvFormat, Models, SimConfig, simulate_with};
 
 /// The motor time constant the round trip flies with, s (the thesis identifies none).
@@ -14,7 +12,7 @@ fn models(noisy: bool) -> Models {
     let mut m = Models::experiments();
     m.vehicle.motor_time_constant_s = Some(TAU_S);
     if !noisy {
-        ideal_imu(&mut m);
+        m.ideal_sensors();
     }
     m
 }

@@ -92,8 +92,9 @@ impl Models {
     }
 
     /// Ideal sensors (perfect mode): no bias, no noise, unit scale, no quantisation, same
-    /// rates.
-    pub(super) fn ideal_sensors(&mut self) {
+    /// rates. Perfect mode applies it itself; a realistic run with ideal sensors (the
+    /// identification's noise-free round trip) calls it on its models.
+    pub fn ideal_sensors(&mut self) {
         let axis = GyroAxis {
             constant_bias_rad_s: 0.0,
             bias_drift_rad_s2: 0.0,

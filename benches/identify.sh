@@ -13,10 +13,12 @@ cargo bench --locked -p quad-sim --bench identify
 load_after=$(cut -d' ' -f1 /proc/loadavg)
 noisy=$(mktemp)
 ideal=$(mktemp)
-trap 'rm -f "$noisy" "$ideal"' EXIT
+seeds=$(mktemp)
+trap 'rm -f "$noisy" "$ideal" "$seeds"' EXIT
 cargo run --locked --release --example identify > "$noisy"
 cargo run --locked --release --example identify -- --ideal > "$ideal"
-python3 - "$target/criterion" "$load_before" "$load_after" "$noisy" "$ideal" <<'PY' | python3 benches/results.py identification "$command"
+cargo run --locked --release --example identify -- --seeds 16 > "$seeds"
+python3 - "$target/criterion" "$load_before" "$load_after" "$noisy" "$ideal" "$seeds" <<'PY' | python3 benches/results.py identification "$command"
 import json, pathlib, sys
 
 root = pathlib.Path(sys.argv[1])
@@ -52,4 +54,15 @@ def rows(path):
 noisy, ideal = rows(sys.argv[4]), rows(sys.argv[5])
 for name in ("k_T", "tau", "mu_x", "mu_y", "k_m"):
     print(f"| `{name}` | {noisy[name][0]}, {noisy[name][2]} | {ideal[name][2]} |")
+print()
+print("Over 16 noisy flights (seeds 1 to 16, `--seeds 16`): the spread of the estimates beside the standard error the")
+print("identification reports. Honest standard errors agree with the spread up to the sampling error of a spread from")
+print("16 flights (about 18 %); a spread above the standard error by more than that says the standard error is optimistic.")
+print()
+print("| parameter | mean error | spread (sample standard deviation) | mean standard error |")
+print("|---|---|---|---|")
+for line in open(sys.argv[6]):
+    parts = line.replace(",", "").split()
+    if parts and parts[0] in ("k_T", "tau", "mu_x", "mu_y", "k_m"):
+        print(f"| `{parts[0]}` | {parts[3]} % | {parts[6]} % | {parts[11]} % |")
 PY

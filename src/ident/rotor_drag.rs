@@ -171,6 +171,13 @@ pub(super) fn fit_flapping(
     .map_err(|_| IdentError::NotExcited("the thrust (k_T must be positive)"))?;
     let mat = allocation.matrix();
     let c = [drag.mu[0].value / m, drag.mu[1].value / m];
+    // The drag moment is seen through the rotor drag (S v_b = -f / c): without a positive rotor
+    // drag on both axes there is nothing to divide by.
+    if !c.iter().all(|c| c.is_finite() && *c > 0.0) {
+        return Err(IdentError::NotExcited(
+            "the flapping moment (the log shows no positive rotor drag on both axes)",
+        ));
+    }
     let mut fit = SharedSlope::default();
     for range in windows(samples, start, config.window_s) {
         let n = range.len();

@@ -43,9 +43,11 @@
 //!
 //! Assumptions a log must meet (and the simulator's logs meet): one sample per control step,
 //! the command logged at a sample is the one held until the next, and the accelerometer sample
-//! at `t_k` is taken before that command acts; still air (in wind `v_b` is the air-relative
-//! velocity, which the kinematics cannot see); little yaw rate within a window (the anchoring
-//! attitude's error is absorbed as a ramp only while the body does not turn under it).
+//! at `t_k` is taken before that command acts; steady air (`v_b` is the air-relative velocity;
+//! a constant wind is a constant offset from the ground velocity, which each window's start
+//! velocity absorbs, but gusts and turbulence are not); little yaw rate within a window (the
+//! anchoring attitude's error is absorbed as a ramp only while the body does not turn under
+//! it).
 
 mod compare;
 mod excitation;

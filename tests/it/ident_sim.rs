@@ -19,12 +19,15 @@ fn models(noisy: bool) -> Models {
 
 /// Flies 60 s of the excitation, writes its navlog, reads it back and identifies.
 fn round_trip(noisy: bool, seed: u64) -> (Identified, Models) {
+    round_trip_in_wind(noisy, seed, [0.0; 3])
+}
+
+/// As [`round_trip`], in a constant wind (earth frame, m/s).
+fn round_trip_in_wind(noisy: bool, seed: u64, wind_m_s: [f64; 3]) -> (Identified, Models) {
     let models = models(noisy);
-    let run = simulate_with(
-        &excitation_scenario(SimConfig::realistic(seed), 60.0, seed),
-        &models,
-    )
-    .unwrap();
+    let mut scenario = excitation_scenario(SimConfig::realistic(seed), 60.0, seed);
+    scenario.config.wind.constant_m_s = wind_m_s;
+    let run = simulate_with(&scenario, &models).unwrap();
     assert!(run.completed(), "{:?}", run.outcome);
     let mut text = Vec::new();
     run.write_csv_format(&mut text, CsvFormat::DriverNavlog)
@@ -91,5 +94,25 @@ fn flight_without_sensor_noise_within_half_a_percent() {
             100.0 * se
         );
         assert!(err.abs() < 0.005, "{name}: {err}");
+    }
+}
+
+#[test]
+fn constant_wind_is_absorbed() {
+    // A constant wind shifts the air-relative velocity by a constant in the earth frame, which
+    // the start velocity of each kinematic window absorbs: the drag still comes out within the
+    // noisy bound and its standard errors.
+    let (fit, m) = round_trip_in_wind(true, 13, [2.0, -1.0, 0.0]);
+    for (name, err, se) in errors(&fit, &m) {
+        println!(
+            "{name}: error {:+.3} %, standard error {:.3} %",
+            100.0 * err,
+            100.0 * se
+        );
+        assert!(err.abs() < 0.05, "{name}: {err}");
+        assert!(
+            err.abs() < 4.0 * se,
+            "{name}: error {err} against standard error {se}"
+        );
     }
 }

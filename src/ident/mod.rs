@@ -2,7 +2,7 @@
 //! 7's first item of future work: "the air resistance force and torque").
 //!
 //! The model identified (body frame x forward, y left, z up; `omega_i` the motor shaft speeds,
-//! rad/s; `v_b` the body-frame air-relative velocity, m/s; still air):
+//! rad/s; `v_b` the body-frame air-relative velocity, m/s):
 //!
 //! ```text
 //! thrust        T   = k_T sum_i omega_i^2                              (2.16)

@@ -108,6 +108,45 @@ mod tests {
         assert!(se < 1e-7 && s < 1e-6, "se {se}, s {s}");
     }
 
+    proptest::proptest! {
+        /// Frisch-Waugh-Lovell: the shared slope and its standard error equal those of the
+        /// full least-squares fit with every block's nuisance columns in one design matrix.
+        #[test]
+        fn equals_the_full_least_squares_fit(
+            data in proptest::collection::vec(-1.0f64..1.0, 3 * 30 * 4),
+        ) {
+            let (blocks, rows, p) = (3usize, 30usize, 2usize);
+            let at = |b: usize, i: usize, c: usize| data[((b * rows) + i) * 4 + c];
+            let mut fit = SharedSlope::default();
+            let n = blocks * rows;
+            let mut design = DMatrix::<f64>::zeros(n, 1 + blocks * p);
+            let mut y_all = nalgebra::DVector::<f64>::zeros(n);
+            for b in 0..blocks {
+                let z: Vec<f64> = (0..rows).map(|i| at(b, i, 0)).collect();
+                let nuis: Vec<Vec<f64>> = (0..p).map(|j| (0..rows).map(|i| at(b, i, 1 + j)).collect()).collect();
+                let y: Vec<f64> = (0..rows).map(|i| 0.7 * z[i] - 0.2 * nuis[0][i] + at(b, i, 3)).collect();
+                for i in 0..rows {
+                    let r = b * rows + i;
+                    design[(r, 0)] = z[i];
+                    for j in 0..p {
+                        design[(r, 1 + b * p + j)] = nuis[j][i];
+                    }
+                    y_all[r] = y[i];
+                }
+                fit.add_block(&z, &y, &nuis);
+            }
+            let (beta, se, _) = fit.solve().unwrap();
+            let xtx = design.transpose() * &design;
+            let inv = xtx.try_inverse().unwrap();
+            let coef = &inv * design.transpose() * &y_all;
+            let resid = &y_all - &design * &coef;
+            let s2 = resid.norm_squared() / (n - design.ncols()) as f64;
+            proptest::prop_assert!((beta - coef[0]).abs() < 1e-9 * (1.0 + coef[0].abs()));
+            let se_full = (s2 * inv[(0, 0)]).sqrt();
+            proptest::prop_assert!((se - se_full).abs() < 1e-6 * se_full);
+        }
+    }
+
     #[test]
     fn standard_error_matches_the_textbook_line() {
         // One block with an intercept column is the straight-line fit: the same slope error

@@ -21,27 +21,48 @@ pub(super) struct DragFit {
     pub(super) windows: usize,
 }
 
-/// Consecutive windows of about `window_s` from `start`; a last piece shorter than half a
-/// window joins the one before it.
+/// A gap between two samples longer than this many median sample periods (a driver that
+/// stalled or recalibrated) ends a kinematic window: the velocity is not carried across it.
+const GAP_PERIODS: f64 = 10.0;
+
+/// Consecutive windows of about `window_s` from `start`, each ending early at a gap in time
+/// (see [`GAP_PERIODS`]); a last piece shorter than half a window joins the one before it
+/// unless a gap separates them.
 fn windows(samples: &[IdentSample], start: usize, window_s: f64) -> Vec<Range<usize>> {
-    let mut out: Vec<Range<usize>> = Vec::new();
+    let mut steps: Vec<f64> = samples
+        .windows(2)
+        .map(|p| p[1].time_s - p[0].time_s)
+        .collect();
+    steps.sort_by(f64::total_cmp);
+    let max_gap_s = GAP_PERIODS * steps.get(steps.len() / 2).copied().unwrap_or(f64::INFINITY);
+    // `gap_after[k]`: a gap follows sample k.
+    let gap_after =
+        |k: usize| k + 1 < samples.len() && samples[k + 1].time_s - samples[k].time_s > max_gap_s;
+    let mut out: Vec<(Range<usize>, bool)> = Vec::new();
     let mut a = start;
     while a < samples.len() {
         let t_end = samples[a].time_s + window_s;
-        let b = a + samples[a..].partition_point(|s| s.time_s < t_end);
-        out.push(a..b.max(a + 1));
-        a = b.max(a + 1);
+        let mut b = a + samples[a..].partition_point(|s| s.time_s < t_end);
+        b = b.max(a + 1);
+        let gap = (a..b).find(|&k| gap_after(k));
+        if let Some(k) = gap {
+            b = k + 1;
+        }
+        // The flag: this window ends at a gap, so nothing joins it from behind.
+        out.push((a..b, gap.is_some()));
+        a = b;
     }
     if out.len() > 1
-        && let Some(last) = out.last()
+        && let Some((last, _)) = out.last()
         && samples[last.end - 1].time_s - samples[last.start].time_s < 0.5 * window_s
+        && !out[out.len() - 2].1
     {
-        let last = out.pop().unwrap_or_default();
-        if let Some(prev) = out.last_mut() {
+        let (last, _) = out.pop().unwrap_or_default();
+        if let Some((prev, _)) = out.last_mut() {
             prev.end = last.end;
         }
     }
-    out
+    out.into_iter().map(|(r, _)| r).collect()
 }
 
 /// Body-to-earth rotations over a window: the logged attitude at its first sample, then the
@@ -246,6 +267,30 @@ pub(super) fn fit_flapping(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn windows_end_at_gaps() {
+        let mut samples: Vec<IdentSample> = (0..3000)
+            .map(|k| IdentSample {
+                time_s: f64::from(k) * 0.005,
+                ..IdentSample::default()
+            })
+            .collect();
+        // A 2 s stall after sample 1000 (t = 5 s).
+        for s in &mut samples[1001..] {
+            s.time_s += 2.0;
+        }
+        let w = windows(&samples, 0, 10.0);
+        assert_eq!(w, vec![0..1001, 1001..3000]);
+        // Without the gap: one 15 s window (the 5 s rest joins it).
+        let even: Vec<IdentSample> = (0..3000)
+            .map(|k| IdentSample {
+                time_s: f64::from(k) * 0.005,
+                ..IdentSample::default()
+            })
+            .collect();
+        assert_eq!(windows(&even, 0, 10.0), vec![0..3000]);
+    }
 
     #[test]
     fn speed_square_integral_matches_quadrature() {

@@ -479,12 +479,21 @@ pub fn read_csv<R: BufRead>(reader: R, name: &str) -> Result<FlightLog, CsvError
 /// # Errors
 /// As [`read_csv`], plus [`CsvError::Io`] when the file cannot be opened.
 pub fn read_csv_file(path: impl AsRef<Path>) -> Result<FlightLog, CsvError> {
-    let path = path.as_ref();
+    let (file, name) = open_named(path.as_ref(), "flight")?;
+    read_csv(file, &name)
+}
+
+/// Opens a log file for reading, with its name: the file name without extension (`default`
+/// when it has none).
+pub(crate) fn open_named(
+    path: &Path,
+    default: &str,
+) -> Result<(io::BufReader<std::fs::File>, String), CsvError> {
     let file = std::fs::File::open(path)?;
     let name = path
         .file_stem()
-        .map_or_else(|| "flight".to_owned(), |s| s.to_string_lossy().into_owned());
-    read_csv(io::BufReader::new(file), &name)
+        .map_or_else(|| default.to_owned(), |s| s.to_string_lossy().into_owned());
+    Ok((io::BufReader::new(file), name))
 }
 
 /// Writes a flight log as CSV (format on [`read_csv`]). An optional column group is

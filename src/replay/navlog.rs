@@ -31,8 +31,8 @@ use std::io::{self, BufRead, Write};
 use std::path::Path;
 
 use super::csv::{
-    CsvError, Lines, check_time_increasing, finite_cells, group, read_header, row_fields,
-    split_header,
+    CsvError, Lines, check_time_increasing, finite_cells, group, open_named, read_header,
+    row_fields, split_header,
 };
 use super::{FlightLog, FlightSample};
 
@@ -281,12 +281,8 @@ pub fn read_navlog<R: BufRead>(reader: R, name: &str) -> Result<Navlog, CsvError
 /// # Errors
 /// As [`read_navlog`], plus [`CsvError::Io`].
 pub fn read_navlog_file(path: impl AsRef<Path>) -> Result<Navlog, CsvError> {
-    let path = path.as_ref();
-    let file = std::fs::File::open(path)?;
-    let name = path
-        .file_stem()
-        .map_or_else(|| "navlog".to_owned(), |s| s.to_string_lossy().into_owned());
-    read_navlog(io::BufReader::new(file), &name)
+    let (file, name) = open_named(path.as_ref(), "navlog")?;
+    read_navlog(file, &name)
 }
 
 /// Writes a navlog in the driver's format and units (the header of [`NAVLOG_COLUMNS`]; `tsrec`

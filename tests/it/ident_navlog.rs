@@ -10,7 +10,7 @@ use quad_sim::ident::{
 use quad_sim::replay::{
     CsvError, NAVLOG_COLUMNS, Navlog, NavlogSample, mix, read_csv, read_navlog, unmix, write_navlog,
 };
-use quad_sim::sim::{BankConfig, CsvFormat, Scenario, SimConfig, simulate};
+use quad_sim::sim::{BankConfig, CsvFormat, Run, Scenario, SimConfig, simulate};
 
 use super::ident::synthetic_flight;
 
@@ -117,19 +117,24 @@ proptest! {
     }
 }
 
+/// Flies a scenario and writes its driver navlog.
+fn flown_navlog(scenario: &Scenario) -> (Run, Vec<u8>) {
+    let run = simulate(scenario).unwrap();
+    let mut text = Vec::new();
+    run.write_csv_format(&mut text, CsvFormat::DriverNavlog)
+        .unwrap();
+    (run, text)
+}
+
 #[test]
 fn the_simulator_writes_a_navlog_the_tools_read() {
-    let run = simulate(&Scenario::attitude_step(
+    let (run, text) = flown_navlog(&Scenario::attitude_step(
         "roll",
         0.2,
         1.0,
         1.0,
         SimConfig::realistic(3),
-    ))
-    .unwrap();
-    let mut text = Vec::new();
-    run.write_csv_format(&mut text, CsvFormat::DriverNavlog)
-        .unwrap();
+    ));
     let first = String::from_utf8_lossy(&text)
         .lines()
         .next()
@@ -225,17 +230,13 @@ fn identification_reads_the_navlog_format() {
 
 #[test]
 fn estimator_comparison_on_a_navlog() {
-    let run = simulate(&Scenario::attitude_step(
+    let (_, text) = flown_navlog(&Scenario::attitude_step(
         "pitch",
         0.15,
         2.0,
         3.0,
         SimConfig::realistic(5),
-    ))
-    .unwrap();
-    let mut text = Vec::new();
-    run.write_csv_format(&mut text, CsvFormat::DriverNavlog)
-        .unwrap();
+    ));
     let log = read_navlog(&text[..], "sim").unwrap();
     let cmp = compare_estimators(&log, &BankConfig::default(), 1.0).unwrap();
     println!("{cmp}");
@@ -284,10 +285,7 @@ fn vertical_speed_comparison_reproduces_the_driver_regression() {
     // The simulated controller estimates the vertical speed as the driver does (3-point
     // regression over the sonar heights at 25 Hz), and logs its height as the sonar's: our
     // regression over the logged heights gives its `hv` back, through height steps.
-    let run = simulate(&Scenario::height_steps(SimConfig::realistic(7))).unwrap();
-    let mut text = Vec::new();
-    run.write_csv_format(&mut text, CsvFormat::DriverNavlog)
-        .unwrap();
+    let (_, text) = flown_navlog(&Scenario::height_steps(SimConfig::realistic(7)));
     let log = read_navlog(&text[..], "steps").unwrap();
     let peak = log
         .samples

@@ -66,35 +66,36 @@ fn errors(fit: &Identified, m: &Models) -> [(&'static str, f64, f64); 5] {
     ]
 }
 
-#[test]
-fn noisy_flight_within_five_percent() {
-    let (fit, m) = round_trip(true, 11);
-    for (name, err, se) in errors(&fit, &m) {
+/// Prints each parameter's error and standard error and checks the error against `bound`
+/// (relative), and, when `honest`, against 4 standard errors (with unbiased estimates and
+/// right standard errors a miss beyond 4 of them has a chance below 1e-4).
+fn check(fit: &Identified, m: &Models, bound: f64, honest: bool) {
+    for (name, err, se) in errors(fit, m) {
         println!(
-            "{name}: error {:+.3} %, standard error {:.3} %",
+            "{name}: error {:+.4} %, standard error {:.4} %",
             100.0 * err,
             100.0 * se
         );
-        assert!(err.abs() < 0.05, "{name}: {err}");
-        // Honest standard errors: a miss beyond 4 of them has a chance below 1e-4.
+        assert!(err.abs() < bound, "{name}: {err}");
         assert!(
-            err.abs() < 4.0 * se,
+            !honest || err.abs() < 4.0 * se,
             "{name}: error {err} against standard error {se}"
         );
     }
 }
 
 #[test]
+fn noisy_flight_within_five_percent() {
+    let (fit, m) = round_trip(true, 11);
+    check(&fit, &m, 0.05, true);
+}
+
+#[test]
 fn flight_without_sensor_noise_within_half_a_percent() {
+    // Without noise the standard errors are near zero and the error is the model's rounding
+    // and the simulator's integration: only the bound is checked.
     let (fit, m) = round_trip(false, 12);
-    for (name, err, se) in errors(&fit, &m) {
-        println!(
-            "{name}: error {:+.4} %, standard error {:.4} %",
-            100.0 * err,
-            100.0 * se
-        );
-        assert!(err.abs() < 0.005, "{name}: {err}");
-    }
+    check(&fit, &m, 0.005, false);
 }
 
 #[test]
@@ -103,16 +104,5 @@ fn constant_wind_is_absorbed() {
     // the start velocity of each kinematic window absorbs: the drag still comes out within the
     // noisy bound and its standard errors.
     let (fit, m) = round_trip_in_wind(true, 13, [2.0, -1.0, 0.0]);
-    for (name, err, se) in errors(&fit, &m) {
-        println!(
-            "{name}: error {:+.3} %, standard error {:.3} %",
-            100.0 * err,
-            100.0 * se
-        );
-        assert!(err.abs() < 0.05, "{name}: {err}");
-        assert!(
-            err.abs() < 4.0 * se,
-            "{name}: error {err} against standard error {se}"
-        );
-    }
+    check(&fit, &m, 0.05, true);
 }

@@ -5,6 +5,9 @@
 //! `cargo test -p quad-sim --test it MODULE::`.
 
 mod errata;
+mod ident;
+mod ident_navlog;
+mod ident_sim;
 mod replay_browser;
 mod replay_csv;
 mod replay_gif;

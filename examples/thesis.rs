@@ -147,7 +147,7 @@ fn fly_file(file: &std::path::Path, out_dir: &std::path::Path) -> ExitCode {
                 );
             }
         }
-        Reference::Waypoints { .. } => {
+        Reference::Waypoints { .. } | Reference::Square { .. } | Reference::FigureEight { .. } => {
             if let Ok(e) = tracking_error(&run) {
                 println!("  RMS tracking error {e:.3} m");
             }

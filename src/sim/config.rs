@@ -23,6 +23,22 @@ pub enum Mode {
     Observe,
 }
 
+/// The position controller of a run (issue 18).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PositionControl {
+    /// The thesis' cascade: the global PIDs hold the reference's current position, without
+    /// its velocity or acceleration (the default; every thesis experiment).
+    #[default]
+    Cascaded,
+    /// The same cascade with the reference's velocity and acceleration fed forward
+    /// (quad-control's `GlobalController::track`).
+    FeedForward,
+    /// Thrust and body torques from the reference and the full state: quad-control's
+    /// `GeometricController` (SE(3)), through the physical allocation.
+    Geometric,
+}
+
 /// Why a configuration or scenario value was refused. Every variant names the field with its
 /// path in the scenario (for example `config.plant_rate_hz`).
 #[derive(Debug, Clone, PartialEq)]
@@ -185,6 +201,10 @@ pub struct SimConfig {
     /// columns; it never feeds back). Default true; it runs only while samples are recorded,
     /// and its columns are NaN when it is off.
     pub filter_bank: bool,
+    /// The position controller ([`PositionControl::Cascaded`] by default). The feed-forward
+    /// and geometric ones fly in perfect mode only: the FlightController does not offer them
+    /// yet.
+    pub position_control: PositionControl,
     /// Divergence limits.
     pub limits: DivergenceLimits,
 }
@@ -205,6 +225,7 @@ impl Default for SimConfig {
             body_drag: None,
             record_rate_hz: 100.0,
             filter_bank: true,
+            position_control: PositionControl::Cascaded,
             limits: DivergenceLimits::default(),
         }
     }
@@ -243,6 +264,13 @@ impl SimConfig {
     /// assert!(matches!(e, ConfigError::NonPhysical { ref field, .. } if field == "config.plant_rate_hz"));
     /// ```
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.position_control != PositionControl::Cascaded && self.mode != Mode::Perfect {
+            return Err(ConfigError::NonPhysical {
+                field: "config.position_control".to_owned(),
+                value: f64::NAN,
+                expected: "\"cascaded\" outside perfect mode (the FlightController flies only the cascade)",
+            });
+        }
         check_range(
             "config.plant_rate_hz",
             self.plant_rate_hz,

@@ -22,7 +22,8 @@ use core::fmt;
 use nalgebra::Vector3;
 use quad_control::{
     AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightLoops, FlightMode,
-    ImuSample, PositionEstimate, PositionFilterKind, PositionFix, SetPoints,
+    GeometricConfig, GeometricController, ImuSample, PositionEstimate, PositionFilterKind,
+    PositionFix, RigidBodyState, SetPoints, TrajectorySample,
 };
 use quad_dynamics::{AirResistance, ArDrone, EulerAngles, Input, Model, State};
 use quad_estimators::CameraAxis;
@@ -33,7 +34,7 @@ use quad_sensors::{
 
 use super::air::WindField;
 use super::bank::{BankConfig, FilterBank};
-use super::config::{ConfigError, Mode, check_range};
+use super::config::{ConfigError, Mode, PositionControl, check_range};
 use super::divergence::{Divergence, DivergenceReason, EnvelopeState, check_envelope};
 use super::record::{Outcome, Run, Sample};
 use super::scenario::{GlobalFilter, LocalFilter, Reference, Scenario, Setpoint};
@@ -315,6 +316,12 @@ impl Simulator {
             .map_err(setup("quad-estimators filter bank"))?;
 
         let controller = match c.mode {
+            Mode::Perfect if c.position_control == PositionControl::Geometric => {
+                Controller::Geometric(
+                    GeometricController::new(GeometricConfig::ardrone())
+                        .map_err(setup("quad-control GeometricController"))?,
+                )
+            }
             Mode::Perfect | Mode::Observe => Controller::Perfect {
                 loops: FlightLoops::new(
                     models.flight.local,

@@ -50,7 +50,7 @@ pub use air::{
     WindStepConfig,
 };
 pub use bank::BankConfig;
-pub use config::{BodyDrag, ConfigError, DivergenceLimits, Mode, SimConfig};
+pub use config::{BodyDrag, ConfigError, DivergenceLimits, Mode, PositionControl, SimConfig};
 pub use divergence::{Divergence, DivergenceReason, EnvelopeState, check_envelope};
 pub use engine::{Models, SimError, Simulator, simulate, simulate_with, thesis_gyro_pitch};
 pub use experiments::{
@@ -58,7 +58,7 @@ pub use experiments::{
     direct_integration_drift, drag_attitude_deficit, drag_point_to_point, family_defaults_check,
     filter_metrics, filters_at_rest, filters_roll_step, local_reference_following,
     local_step_metrics, mode_name, monte_carlo_flight, monte_carlo_flights, point_to_point,
-    run_all, tracking_error,
+    run_all, tracking_error, trajectory_tracking,
 };
 pub use metrics::{
     AngleErrorMetrics, MetricsError, StepMetrics, angle_error_metrics, circle_radial_error_pct,

@@ -15,3 +15,4 @@ mod sim_claims;
 mod sim_drag;
 mod sim_loop;
 mod sim_monte_carlo;
+mod sim_trajectories;

@@ -5,6 +5,7 @@ use super::io::{Estimate, FlightError, SetPoints};
 use crate::global::{GlobalConfig, GlobalController};
 use crate::local::{LocalConfig, LocalController, LocalSetpoint};
 use crate::mixer::{ChannelCommand, MixOutput, MotorLimits};
+use crate::trajectory::TrajectorySample;
 use crate::util::all_finite;
 
 /// What [`FlightLoops::step`] produced.
@@ -111,37 +112,60 @@ impl FlightLoops {
         position_dt_s: Option<f32>,
         dt_s: f32,
     ) -> Result<LoopOutput, FlightError> {
-        let sp = setpoints;
-        if !(all_finite(&[sp.height_m, sp.roll_rad, sp.pitch_rad, sp.yaw_rad])
-            && sp.position_m.is_none_or(|[x, y]| all_finite(&[x, y])))
-        {
+        check_inputs(setpoints, estimate, position_dt_s, dt_s)?;
+        let k = self.local.tilt_factor(estimate);
+        self.fly(setpoints, None, estimate, position_dt_s, dt_s, k, None)
+    }
+
+    /// [`FlightLoops::step`] tracking a moving reference: with a position set point, the
+    /// global loop runs [`GlobalController::track`] on `reference` (its x and y position,
+    /// velocity and acceleration; `setpoints.position_m` only says that the position loop is
+    /// on) instead of holding `setpoints.position_m` still. Height and yaw come from
+    /// `setpoints`, as in `step`.
+    ///
+    /// # Errors
+    /// As [`FlightLoops::step`]; [`FlightError::NonFiniteSetPoint`] for a non-finite
+    /// reference too. Nothing changed.
+    pub fn step_tracking(
+        &mut self,
+        setpoints: &SetPoints,
+        reference: &TrajectorySample,
+        estimate: &Estimate,
+        position_dt_s: Option<f32>,
+        dt_s: f32,
+    ) -> Result<LoopOutput, FlightError> {
+        check_inputs(setpoints, estimate, position_dt_s, dt_s)?;
+        let r = reference;
+        let [x, y, _] = r.position_m;
+        let [vx, vy, _] = r.velocity_m_s;
+        let [ax, ay, _] = r.acceleration_m_s2;
+        if !all_finite(&[x, y, vx, vy, ax, ay]) {
             return Err(FlightError::NonFiniteSetPoint);
         }
-        let e = estimate;
-        let p = &e.position;
-        let [r0, r1, r2] = e.body_rate_rad_s;
-        if !(all_finite(&[e.roll_rad, e.pitch_rad, e.yaw_rad, r0, r1, r2])
-            && all_finite(&[e.height_m, e.vertical_speed_m_s])
-            && all_finite(&[p.x_m, p.y_m, p.vx_m_s, p.vy_m_s])
-            && !e.fix_age_s.is_nan())
-        {
-            return Err(FlightError::NonFiniteSample);
-        }
-        let dt_ok = |dt: f32| dt.is_finite() && dt > 0.0;
-        if !(dt_ok(dt_s) && position_dt_s.is_none_or(dt_ok)) {
-            return Err(FlightError::DtOutOfRange);
-        }
         let k = self.local.tilt_factor(estimate);
-        self.fly(sp, estimate, position_dt_s, dt_s, k, None)
+        self.fly(
+            setpoints,
+            Some(reference),
+            estimate,
+            position_dt_s,
+            dt_s,
+            k,
+            None,
+        )
     }
 
     /// [`FlightLoops::step`] on checked inputs, with the tilt factor `k` of the estimate and,
     /// for the take-off ramp, the thrust channel given (tilt compensated) instead of the
-    /// height loop's.
+    /// height loop's; with `reference`, the global loop tracks it.
     #[inline]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the control stage's inputs, each a different quantity; one call site each"
+    )]
     pub(super) fn fly(
         &mut self,
         sp: &SetPoints,
+        reference: Option<&TrajectorySample>,
         est: &Estimate,
         position_dt_s: Option<f32>,
         dt_s: f32,
@@ -158,10 +182,11 @@ impl FlightLoops {
             }
             Some([x, y]) => {
                 if let Some(gdt) = position_dt_s {
-                    let t = self
-                        .global
-                        .update(x, y, &est.position, est.yaw_rad, gdt)
-                        .map_err(FlightError::Global)?;
+                    let t = match reference {
+                        Some(r) => self.global.track(r, &est.position, est.yaw_rad, gdt),
+                        None => self.global.update(x, y, &est.position, est.yaw_rad, gdt),
+                    }
+                    .map_err(FlightError::Global)?;
                     self.held_tilt_rad = [t.roll_rad, t.pitch_rad];
                     self.global_active = true;
                 }
@@ -210,4 +235,33 @@ impl FlightLoops {
     pub(super) fn tilt_for_share(&self, vertical_share: f32) -> f32 {
         self.local.tilt_for_share(vertical_share)
     }
+}
+
+/// The checks of [`FlightLoops::step`]: finite set points and estimate, positive finite
+/// periods.
+fn check_inputs(
+    sp: &SetPoints,
+    e: &Estimate,
+    position_dt_s: Option<f32>,
+    dt_s: f32,
+) -> Result<(), FlightError> {
+    if !(all_finite(&[sp.height_m, sp.roll_rad, sp.pitch_rad, sp.yaw_rad])
+        && sp.position_m.is_none_or(|[x, y]| all_finite(&[x, y])))
+    {
+        return Err(FlightError::NonFiniteSetPoint);
+    }
+    let p = &e.position;
+    let [r0, r1, r2] = e.body_rate_rad_s;
+    if !(all_finite(&[e.roll_rad, e.pitch_rad, e.yaw_rad, r0, r1, r2])
+        && all_finite(&[e.height_m, e.vertical_speed_m_s])
+        && all_finite(&[p.x_m, p.y_m, p.vx_m_s, p.vy_m_s])
+        && !e.fix_age_s.is_nan())
+    {
+        return Err(FlightError::NonFiniteSample);
+    }
+    let dt_ok = |dt: f32| dt.is_finite() && dt > 0.0;
+    if !(dt_ok(dt_s) && position_dt_s.is_none_or(dt_ok)) {
+        return Err(FlightError::DtOutOfRange);
+    }
+    Ok(())
 }

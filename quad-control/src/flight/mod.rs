@@ -230,7 +230,10 @@ impl FlightController {
                 position_dt_s,
                 thrust,
             } => {
-                let out = match self.loops.fly(&flown, est, position_dt_s, dt, k, thrust) {
+                let out = match self
+                    .loops
+                    .fly(&flown, None, est, position_dt_s, dt, k, thrust)
+                {
                     Ok(out) => out,
                     Err(error) => return Err(self.rejection(error)),
                 };

@@ -20,6 +20,8 @@ pub(super) enum Controller {
         global_schedule: Schedule,
         last_global_s: Option<f64>,
     },
+    /// Perfect mode with quad-control's geometric (SE(3)) controller on the true state.
+    Geometric(GeometricController),
     /// Realistic mode: the FlightController on the sensor samples.
     Realistic(FlightController),
 }
@@ -79,6 +81,23 @@ impl Simulator {
         sp
     }
 
+    /// The reference with its derivatives for the feed-forward and geometric controllers at
+    /// scenario time `t`: during the pre-roll, the start held still at the set point's height.
+    fn trajectory_at(&self, t: f64, sp: &Setpoint) -> TrajectorySample {
+        let still = |[x, y]: [f64; 2]| TrajectorySample {
+            position_m: [x as f32, y as f32, sp.height_m as f32],
+            yaw_rad: sp.yaw_rad as f32,
+            ..TrajectorySample::default()
+        };
+        if t < 0.0 {
+            return still(self.start_xy);
+        }
+        self.scenario
+            .reference
+            .trajectory_sample(t)
+            .unwrap_or_else(|| still(sp.position_m.unwrap_or(self.start_xy)))
+    }
+
     pub(super) fn control(&mut self, tau: f64, t: f64) -> Result<(), (&'static str, String)> {
         let dt = self
             .last_controller_s
@@ -91,6 +110,9 @@ impl Simulator {
             return Ok(());
         }
         let sp = self.setpoint;
+        // The reference's derivatives, for the controllers that use them.
+        let reference = (self.scenario.config.position_control != PositionControl::Cascaded)
+            .then(|| self.trajectory_at(t, &sp));
         match &mut self.controller {
             Controller::Perfect {
                 loops,
@@ -136,11 +158,33 @@ impl Simulator {
                     yaw_rad: sp.yaw_rad as f32,
                     position_m: sp.position_m.map(|p| p.map(|v| v as f32)),
                 };
-                let out = loops
-                    .step(&setpoints, &self.estimate, position_dt, dt)
-                    .map_err(|e| ("control loops", e.to_string()))?;
+                let out = match &reference {
+                    Some(r) => loops.step_tracking(&setpoints, r, &self.estimate, position_dt, dt),
+                    None => loops.step(&setpoints, &self.estimate, position_dt, dt),
+                }
+                .map_err(|e| ("control loops", e.to_string()))?;
                 self.setpoint.roll_rad = f64::from(out.reference.roll_rad);
                 self.setpoint.pitch_rad = f64::from(out.reference.pitch_rad);
+                self.input = Input::MotorSpeedRadS(out.mix.motors.map(f64::from));
+            }
+            Controller::Geometric(c) => {
+                let e = self.state.euler();
+                let w = &self.state.angular_velocity_body_rad_s;
+                let v = self.state.velocity_earth_m_s();
+                let p = self.state.position_m;
+                let f = |v: f64| v as f32;
+                let state = RigidBodyState {
+                    position_m: [f(p.x), f(p.y), f(p.z)],
+                    velocity_m_s: [f(v.x), f(v.y), f(v.z)],
+                    roll_pitch_yaw_rad: [f(e.roll), f(e.pitch), f(e.yaw)],
+                    body_rate_rad_s: [f(w.x), f(w.y), f(w.z)],
+                };
+                self.est_position = [p.x, p.y];
+                self.est_velocity = [v.x, v.y];
+                let r = reference.unwrap_or_default();
+                let out = c
+                    .update(&r, &state)
+                    .map_err(|e| ("geometric controller", e.to_string()))?;
                 self.input = Input::MotorSpeedRadS(out.mix.motors.map(f64::from));
             }
             Controller::Realistic(fc) => {

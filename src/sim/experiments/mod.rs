@@ -18,6 +18,7 @@ mod local;
 mod measure;
 mod monte_carlo;
 mod run_all;
+mod trajectories;
 
 pub use drag::{drag_attitude_deficit, drag_point_to_point};
 pub use family_defaults::family_defaults_check;
@@ -29,6 +30,7 @@ pub use measure::{
 };
 pub use monte_carlo::{monte_carlo_flight, monte_carlo_flights};
 pub use run_all::{ThesisError, ThesisOptions, run_all};
+pub use trajectories::trajectory_tracking;
 
 use super::Mode;
 use super::engine::{SimError, simulate};

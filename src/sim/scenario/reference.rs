@@ -2,6 +2,7 @@
 
 use core::f64::consts::PI;
 
+use quad_control::{Circle, FigureEight, MinimumJerkPath, Trajectory, TrajectorySample};
 use serde::{Deserialize, Serialize};
 
 /// One piecewise-constant local set point, active from `at_s` until the next one.
@@ -64,6 +65,45 @@ pub enum Reference {
         radius_m: f64,
         /// Time for one lap, s.
         period_s: f64,
+        /// Height, m.
+        height_m: f64,
+        /// Yaw, rad.
+        yaw_rad: f64,
+        /// Time at which the reference starts to move, s.
+        start_s: f64,
+    },
+    /// A square flown three times through its corners (counter-clockwise from
+    /// `(corner_x, corner_y)`), one minimum-jerk quintic per side (quad-control's
+    /// `MinimumJerkPath`), at rest at the start and the end, at fixed height and yaw (issue 18).
+    Square {
+        /// First corner x, m.
+        corner_x_m: f64,
+        /// First corner y, m.
+        corner_y_m: f64,
+        /// Side, m.
+        side_m: f64,
+        /// Average speed along each side, m/s.
+        average_speed_m_s: f64,
+        /// Height, m.
+        height_m: f64,
+        /// Yaw, rad.
+        yaw_rad: f64,
+        /// Time at which the reference starts to move, s.
+        start_s: f64,
+    },
+    /// A figure eight (lemniscate of Gerono, quad-control's `FigureEight`) at fixed height and
+    /// yaw: `x = cx + A sin(w t)`, `y = cy + B sin(2 w t) / 2`, `w` from the peak speed.
+    FigureEight {
+        /// Centre x, m.
+        center_x_m: f64,
+        /// Centre y, m.
+        center_y_m: f64,
+        /// Half length A along x, m.
+        half_length_m: f64,
+        /// Half width B along y, m.
+        half_width_m: f64,
+        /// Speed at the crossing (the highest), m/s.
+        peak_speed_m_s: f64,
         /// Height, m.
         height_m: f64,
         /// Yaw, rad.
@@ -154,6 +194,22 @@ impl Reference {
                     ..Setpoint::default()
                 }
             }
+            Self::Square {
+                height_m, yaw_rad, ..
+            }
+            | Self::FigureEight {
+                height_m, yaw_rad, ..
+            } => {
+                let r = self.trajectory_sample(t_s).unwrap_or_default();
+                let f = |v: [f32; 3]| [f64::from(v[0]), f64::from(v[1])];
+                Setpoint {
+                    height_m: *height_m,
+                    yaw_rad: *yaw_rad,
+                    position_m: Some(f(r.position_m)),
+                    velocity_m_s: Some(f(r.velocity_m_s)),
+                    ..Setpoint::default()
+                }
+            }
             Self::Circle {
                 center_x_m,
                 center_y_m,
@@ -180,6 +236,109 @@ impl Reference {
 
     /// True when the global (camera) loop flies this reference.
     pub const fn is_global(&self) -> bool {
-        matches!(self, Self::Waypoints { .. } | Self::Circle { .. })
+        matches!(
+            self,
+            Self::Waypoints { .. }
+                | Self::Circle { .. }
+                | Self::Square { .. }
+                | Self::FigureEight { .. }
+        )
+    }
+
+    /// The reference with its derivatives at time `t_s` for the feed-forward and geometric
+    /// controllers (earth frame, f32 as quad-control takes them): waypoints held still, the
+    /// circle's closed form from `start_s` (at rest at its start before), the square's and the
+    /// figure eight's from quad-control's trajectories. `None` for the local references, and
+    /// for shape parameters quad-control's trajectories refuse (the scenario's validation
+    /// refuses them first).
+    pub fn trajectory_sample(&self, t_s: f64) -> Option<TrajectorySample> {
+        let at = |x: f64, y: f64, h: f64, yaw: f64| TrajectorySample {
+            position_m: [x as f32, y as f32, h as f32],
+            yaw_rad: yaw as f32,
+            ..TrajectorySample::default()
+        };
+        let lift = |mut s: TrajectorySample, h: f64| {
+            s.position_m[2] = h as f32;
+            s
+        };
+        match self {
+            Self::AtRest | Self::Local { .. } => None,
+            Self::Waypoints {
+                height_m, yaw_rad, ..
+            } => {
+                let p = self.setpoint(t_s).position_m?;
+                Some(at(p[0], p[1], *height_m, *yaw_rad))
+            }
+            Self::Circle {
+                center_x_m,
+                center_y_m,
+                radius_m,
+                period_s,
+                height_m,
+                yaw_rad,
+                start_s,
+            } => {
+                let c = Circle::new(
+                    [*center_x_m as f32, *center_y_m as f32, *height_m as f32],
+                    *radius_m as f32,
+                    *period_s as f32,
+                    0.0,
+                    *yaw_rad as f32,
+                )
+                .ok()?;
+                if t_s < *start_s {
+                    return Some(at(center_x_m + radius_m, *center_y_m, *height_m, *yaw_rad));
+                }
+                c.sample((t_s - start_s) as f32).ok()
+            }
+            Self::Square {
+                corner_x_m,
+                corner_y_m,
+                side_m,
+                average_speed_m_s,
+                height_m,
+                yaw_rad,
+                start_s,
+            } => {
+                let (x, y, d) = (*corner_x_m as f32, *corner_y_m as f32, *side_m as f32);
+                let corners = [[x, y], [x + d, y], [x + d, y + d], [x, y + d]];
+                let lap: [[f32; 3]; 13] = core::array::from_fn(|k| {
+                    let [cx, cy] = corners[k % 4];
+                    [cx, cy, *height_m as f32]
+                });
+                let path = MinimumJerkPath::with_average_speed(
+                    lap,
+                    *yaw_rad as f32,
+                    *average_speed_m_s as f32,
+                )
+                .ok()?;
+                path.sample((t_s - start_s) as f32).ok()
+            }
+            Self::FigureEight {
+                center_x_m,
+                center_y_m,
+                half_length_m,
+                half_width_m,
+                peak_speed_m_s,
+                height_m,
+                yaw_rad,
+                start_s,
+            } => {
+                let f = FigureEight::with_peak_speed(
+                    [*center_x_m as f32, *center_y_m as f32, *height_m as f32],
+                    *half_length_m as f32,
+                    *half_width_m as f32,
+                    *peak_speed_m_s as f32,
+                    *yaw_rad as f32,
+                )
+                .ok()?;
+                if t_s < *start_s {
+                    return Some(at(*center_x_m, *center_y_m, *height_m, *yaw_rad));
+                }
+                f.sample((t_s - start_s) as f32)
+                    .ok()
+                    .map(|s| lift(s, *height_m))
+            }
+        }
     }
 }

@@ -3,7 +3,7 @@
 use core::f64::consts::PI;
 
 use super::{Reference, Scenario};
-use crate::sim::config::{ConfigError, check_range};
+use crate::sim::config::{ConfigError, PositionControl, check_range};
 
 impl Reference {
     fn validate(&self) -> Result<(), ConfigError> {
@@ -98,6 +98,59 @@ impl Reference {
                 check_range(&f("yaw_rad"), *yaw_rad, -PI, PI, "|yaw| <= pi")?;
                 check_range(&f("start_s"), *start_s, 0.0, 1.0e5, "0 s <= start <= 1e5 s")
             }
+            Self::Square {
+                corner_x_m,
+                corner_y_m,
+                side_m,
+                average_speed_m_s,
+                height_m,
+                yaw_rad,
+                start_s,
+            } => {
+                let f = |name: &str| format!("reference.square.{name}");
+                check_range(&f("corner_x_m"), *corner_x_m, -1.0e3, 1.0e3, "|x| <= 1 km")?;
+                check_range(&f("corner_y_m"), *corner_y_m, -1.0e3, 1.0e3, "|y| <= 1 km")?;
+                check_range(&f("side_m"), *side_m, 0.1, 100.0, "0.1 m <= side <= 100 m")?;
+                check_range(
+                    &f("average_speed_m_s"),
+                    *average_speed_m_s,
+                    0.01,
+                    5.0,
+                    "0.01 m/s <= average speed <= 5 m/s",
+                )?;
+                check_range(&f("height_m"), *height_m, 0.3, 10.0, HEIGHT)?;
+                check_range(&f("yaw_rad"), *yaw_rad, -PI, PI, "|yaw| <= pi")?;
+                check_range(&f("start_s"), *start_s, 0.0, 1.0e5, "0 s <= start <= 1e5 s")
+            }
+            Self::FigureEight {
+                center_x_m,
+                center_y_m,
+                half_length_m,
+                half_width_m,
+                peak_speed_m_s,
+                height_m,
+                yaw_rad,
+                start_s,
+            } => {
+                let f = |name: &str| format!("reference.figure_eight.{name}");
+                check_range(&f("center_x_m"), *center_x_m, -1.0e3, 1.0e3, "|x| <= 1 km")?;
+                check_range(&f("center_y_m"), *center_y_m, -1.0e3, 1.0e3, "|y| <= 1 km")?;
+                let size = "0.1 m <= half size <= 100 m";
+                check_range(&f("half_length_m"), *half_length_m, 0.1, 100.0, size)?;
+                check_range(&f("half_width_m"), *half_width_m, 0.1, 100.0, size)?;
+                // The period 2 pi sqrt(A^2 + B^2) / v must lie in quad-control's 0.5..1e4 s.
+                let size = half_length_m.hypot(*half_width_m);
+                check_range(
+                    &f("peak_speed_m_s"),
+                    *peak_speed_m_s,
+                    2.0 * PI * size / 1.0e4,
+                    (2.0 * PI * size / 0.5).min(5.0),
+                    "a peak speed of at most 5 m/s and a period within 0.5..1e4 s",
+                )?;
+                check_range(&f("height_m"), *height_m, 0.3, 10.0, HEIGHT)?;
+                check_range(&f("yaw_rad"), *yaw_rad, -PI, PI, "|yaw| <= pi")?;
+                check_range(&f("start_s"), *start_s, 0.0, 1.0e5, "0 s <= start <= 1e5 s")
+            }
         }
     }
 }
@@ -105,6 +158,14 @@ impl Reference {
 impl Scenario {
     /// Check every value; the error names the first bad field with its path.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.config.position_control != PositionControl::Cascaded && !self.reference.is_global()
+        {
+            return Err(ConfigError::NonPhysical {
+                field: "config.position_control".to_owned(),
+                value: f64::NAN,
+                expected: "\"cascaded\" for a local reference (the others track a position)",
+            });
+        }
         if self.name.trim().is_empty()
             || !self
                 .name

@@ -51,9 +51,15 @@ impl Default for DragVelocityConfig {
             drag_per_rotor_speed: 0.2 / 0.4305 / (4.0 * 3054.4),
             // 0.004 G: the accelerometer model's white noise (quad-sensors).
             accel_noise_std_m_s2: 0.004 * GRAVITY_M_S2,
-            velocity_process_std: 0.1,
-            bias_process_std: 0.002,
-            initial_std: [1.0, 0.3],
+            // The drag reading measures the velocity directly; the model's share (the tilt's
+            // gravity) is only as good as the attitude estimate, so it is trusted little.
+            velocity_process_std: 1.0,
+            // A calibrated accelerometer (the AR.Drone's flat trim on the ground): its bias
+            // is learned slowly. A faster bias would also take up a steady air speed whenever
+            // the attitude estimate is off (a steady wind seen by a high-pass attitude
+            // estimate, which decays under a held tilt), and the drag reading would be lost.
+            bias_process_std: 0.0005,
+            initial_std: [1.0, 0.05],
         }
     }
 }
@@ -477,7 +483,13 @@ mod tests {
     /// a constant bias; returns the velocity RMS error over the last `tail_s` and the final
     /// bias estimate error.
     fn fly(seconds: f64, bias: [f32; 2], seed: u64) -> (f32, f32, [f32; 2]) {
-        let config = DragVelocityConfig::default();
+        // The bias learned as fast as a correct attitude allows (the default assumes a
+        // calibrated accelerometer and learns it slowly, see its docs).
+        let config = DragVelocityConfig {
+            bias_process_std: 0.002,
+            initial_std: [1.0, 0.3],
+            ..DragVelocityConfig::default()
+        };
         let mut f = DragVelocityFilter::new(config).unwrap();
         let mut rng = Pcg64::seed_from_u64(seed);
         let noise = Normal::new(0.0, f64::from(config.accel_noise_std_m_s2)).unwrap();

@@ -52,7 +52,8 @@ pub use position_kalman::{CameraAxis, PositionKalman, PositionKalmanConfig};
 pub use regression::{REGRESSION_MAX_ABS_SAMPLE, RegressionDerivative, TimedRegressionDerivative};
 pub use tilt::AccelTilt;
 pub use torque_attitude::{
-    TorqueAttitudeComplementary, TorqueAttitudeConfig, TorqueAttitudeKalman, TorqueAttitudeSample,
+    DragReading, TorqueAttitudeComplementary, TorqueAttitudeConfig, TorqueAttitudeKalman,
+    TorqueAttitudeSample,
 };
 
 /// Position and velocity on one earth axis: the output of the global filters.

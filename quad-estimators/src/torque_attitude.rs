@@ -40,22 +40,31 @@ pub struct TorqueAttitudeConfig {
     pub angular_acceleration_std: f32,
     /// Gyro-bias random walk, rad/s per sqrt(s), in [0, 10].
     pub gyro_bias_process_std: f32,
-    /// Initial standard deviations of the angle (rad), the rate (rad/s) and the gyro bias
-    /// (rad/s), [0, 10].
-    pub initial_std: [f32; 3],
+    /// Accelerometer white noise per axis, m/s^2, in (0, 100]: for the drag reading
+    /// ([`TorqueAttitudeSample::drag`]).
+    pub accel_noise_std_m_s2: f32,
+    /// What the air-velocity model misses (gusts), m/s per sqrt(s), in [0, 100].
+    pub air_velocity_process_std: f32,
+    /// Initial standard deviations of the angle (rad), the rate (rad/s), the gyro bias
+    /// (rad/s) and the air velocity (m/s), [0, 10].
+    pub initial_std: [f32; 4],
 }
 
 impl Default for TorqueAttitudeConfig {
     /// The gyro's 0.005 rad/s per sample (quad-sensors' thesis gyro at 200 Hz is of this
-    /// order), the accelerometer trusted to 0.1 rad (6 degrees), the model to 0.3 rad/s^2 per sqrt(Hz), a
-    /// slowly wandering gyro bias of up to 0.1 rad/s to begin with.
+    /// order); the accelerometer's angle trusted to 1 rad only, because a quadrotor's
+    /// accelerometer does not see a held tilt (its specific force stays along body z: 4.2 and
+    /// the errata), so it may only remove a slow drift; the model to 0.3 rad/s^2 per sqrt(Hz);
+    /// a slowly wandering gyro bias of up to 0.1 rad/s to begin with.
     fn default() -> Self {
         Self {
             gyro_noise_std_rad_s: 0.005,
-            accel_angle_noise_std_rad: 0.1,
+            accel_angle_noise_std_rad: 1.0,
             angular_acceleration_std: 0.3,
             gyro_bias_process_std: 0.001,
-            initial_std: [0.1, 0.1, 0.1],
+            accel_noise_std_m_s2: 0.04,
+            air_velocity_process_std: 0.1,
+            initial_std: [0.1, 0.1, 0.1, 1.0],
         }
     }
 }
@@ -98,6 +107,18 @@ impl TorqueAttitudeConfig {
             10.0,
             "gyro_bias_process_std",
         )?;
+        within(
+            self.accel_noise_std_m_s2,
+            true,
+            100.0,
+            "accel_noise_std_m_s2",
+        )?;
+        within(
+            self.air_velocity_process_std,
+            false,
+            100.0,
+            "air_velocity_process_std",
+        )?;
         for s in self.initial_std {
             within(s, false, 10.0, "initial_std")?;
         }
@@ -116,8 +137,22 @@ pub struct TorqueAttitudeSample {
     /// The accelerometer's roll and pitch (e.g. [`AccelTilt`](crate::AccelTilt)), rad, when it
     /// has one (`None` in free fall).
     pub accel_angle_rad: Option<[f32; 2]>,
+    /// The accelerometer as a drag sensor, for [`TorqueAttitudeKalman`] (the complementary
+    /// form ignores it): when given, the filter carries the air velocity along each axis,
+    /// driven by the tilt's share of gravity and measured by the drag.
+    pub drag: Option<DragReading>,
     /// Time since the previous sample, s.
     pub dt_s: f32,
+}
+
+/// The accelerometer's body x and y (specific force, m/s^2) and the drag rate
+/// `k = (mu / m) sum(omega_i)` (1/s, in [0, 100]) of the same sample: `a = -k v_air`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DragReading {
+    /// Specific force along body x and y, m/s^2.
+    pub accel_xy_m_s2: [f32; 2],
+    /// Drag rate, 1/s.
+    pub drag_rate_per_s: f32,
 }
 
 fn check(s: &TorqueAttitudeSample) -> Result<(), EstimatorError> {
@@ -140,19 +175,40 @@ fn check(s: &TorqueAttitudeSample) -> Result<(), EstimatorError> {
             return Err(EstimatorError::MeasurementOutOfRange);
         }
     }
+    if let Some(d) = s.drag {
+        for a in d.accel_xy_m_s2 {
+            check_meas(a)?;
+            if a.abs() > crate::MAX_ACCELERATION_M_S2 {
+                return Err(EstimatorError::MeasurementOutOfRange);
+            }
+        }
+        check_input(d.drag_rate_per_s)?;
+        if !(0.0..=100.0).contains(&d.drag_rate_per_s) {
+            return Err(EstimatorError::InputOutOfRange);
+        }
+    }
     Ok(())
 }
 
-/// Roll and pitch with their rates and the gyro's bias from the input torque: one Kalman
-/// filter per axis, state `[angle, rate, gyro bias]`,
+/// Roll and pitch with their rates and the gyro's bias from the input torque, and, with the
+/// accelerometer's drag reading, the air velocity that ties them to the accelerometer: one
+/// Kalman filter per axis, state `[angle, rate, gyro bias, air velocity]`,
 ///
 /// ```text
 /// angle+ = angle + dt rate + dt^2/2 alpha,   rate+ = rate + dt alpha   (alpha modelled)
 /// bias+  = bias (random walk)
+/// vel+   = exp(-k dt) vel + (1 - exp(-k dt)) / k * (+-g angle)   (pitch: +g, roll: -g)
 /// Q = s^2 [[dt^3/3, dt^2/2], [dt^2/2, dt]] (white angular-acceleration error of density s),
-///     and the bias' random walk
-/// gyro = rate + bias + noise,   accelerometer angle = angle + noise
+///     and the bias' and the velocity's random walks
+/// gyro = rate + bias + noise
+/// accelerometer (drag) = -k vel + noise      (DragReading: x for pitch, y for roll)
+/// accelerometer angle = angle + noise        (optional, weak)
 /// ```
+///
+/// The accelerometer of a quadrotor does not see a held tilt (its specific force stays along
+/// body z); what it does see is the drag of the velocity the tilt builds up (Leishman et al.
+/// 2014), so the drag reading is what fixes the angle here, through the small-angle
+/// velocity dynamics; the tilt angle of 4.10, 4.11 may still be given, weakly.
 ///
 /// The torque model is what makes the bias observable at high rate: the gyro's departure from
 /// the modelled rate is the bias (the gyro-and-accelerometer Kalman filter of 4.16 can only
@@ -170,7 +226,7 @@ fn check(s: &TorqueAttitudeSample) -> Result<(), EstimatorError> {
 /// for k in 1..=100 {
 ///     let t = k as f32 * 0.005;
 ///     f.update(&TorqueAttitudeSample { angular_acceleration_rad_s2: [1.0, 0.0],
-///         gyro_rad_s: [t, 0.0], accel_angle_rad: None, dt_s: 0.005 }).unwrap();
+///         gyro_rad_s: [t, 0.0], dt_s: 0.005, ..Default::default() }).unwrap();
 /// }
 /// assert_relative_eq!(f.angles_rad()[0], 0.5 * 0.5 * 0.5, max_relative = 0.02);
 /// assert_relative_eq!(f.rates_rad_s()[0], 0.5, max_relative = 0.02);
@@ -178,7 +234,7 @@ fn check(s: &TorqueAttitudeSample) -> Result<(), EstimatorError> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TorqueAttitudeKalman {
     config: TorqueAttitudeConfig,
-    axes: [Kalman<3>; 2],
+    axes: [Kalman<4>; 2],
 }
 
 impl TorqueAttitudeKalman {
@@ -190,7 +246,7 @@ impl TorqueAttitudeKalman {
         config.validate()?;
         Ok(Self {
             config,
-            axes: [Kalman::new([0.0; 3], config.initial_std); 2],
+            axes: [Kalman::new([0.0; 4], config.initial_std); 2],
         })
     }
 
@@ -209,8 +265,14 @@ impl TorqueAttitudeKalman {
         [self.axes[0].x[2], self.axes[1].x[2]]
     }
 
-    /// Covariance of each axis' `[angle, rate, gyro bias]`.
-    pub fn covariance(&self) -> [[[f32; 3]; 3]; 2] {
+    /// The air velocity the drag reading gives along body y and x (the roll and the pitch
+    /// axis' own), m/s; zero without [`TorqueAttitudeSample::drag`].
+    pub fn air_velocity_m_s(&self) -> [f32; 2] {
+        [self.axes[0].x[3], self.axes[1].x[3]]
+    }
+
+    /// Covariance of each axis' `[angle, rate, gyro bias, air velocity]`.
+    pub fn covariance(&self) -> [[[f32; 4]; 4]; 2] {
         [self.axes[0].covariance(), self.axes[1].covariance()]
     }
 
@@ -229,24 +291,45 @@ impl TorqueAttitudeKalman {
         let dt = s.dt_s;
         let s2 = c.angular_acceleration_std * c.angular_acceleration_std;
         let b2 = c.gyro_bias_process_std * c.gyro_bias_process_std;
+        let v2 = c.air_velocity_process_std * c.air_velocity_process_std;
         let q = [
-            [s2 * dt * dt * dt / 3.0, s2 * dt * dt / 2.0, 0.0],
-            [s2 * dt * dt / 2.0, s2 * dt, 0.0],
-            [0.0, 0.0, b2 * dt],
+            [s2 * dt * dt * dt / 3.0, s2 * dt * dt / 2.0, 0.0, 0.0],
+            [s2 * dt * dt / 2.0, s2 * dt, 0.0, 0.0],
+            [0.0, 0.0, b2 * dt, 0.0],
+            [0.0, 0.0, 0.0, v2 * dt],
         ];
         let r_gyro = c.gyro_noise_std_rad_s * c.gyro_noise_std_rad_s;
         let r_accel = c.accel_angle_noise_std_rad * c.accel_angle_noise_std_rad;
+        let r_drag = c.accel_noise_std_m_s2 * c.accel_noise_std_m_s2;
+        let k = s.drag.map_or(0.0, |d| d.drag_rate_per_s);
+        // exp(-k dt) and its integral, as the drag velocity filter's.
+        let decay = (-k * dt).exp();
+        let gain = if k * dt > 1e-6 { (1.0 - decay) / k } else { dt };
+        let g = crate::GRAVITY_M_S2;
         let mut next = self.axes;
         for (axis, kf) in next.iter_mut().enumerate() {
             let alpha = s.angular_acceleration_rad_s2[axis];
+            // The tilt's share of gravity along the axis' velocity (small angle): a roll
+            // accelerates toward body -y, a pitch toward body +x.
+            let tilt_gain = if axis == 0 { -g * gain } else { g * gain };
             kf.predict(
-                [[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-                [0.5 * dt * dt * alpha, dt * alpha, 0.0],
+                [
+                    [1.0, dt, 0.0, 0.0],
+                    [0.0, 1.0, 0.0, 0.0],
+                    [0.0, 0.0, 1.0, 0.0],
+                    [tilt_gain, 0.0, 0.0, decay],
+                ],
+                [0.5 * dt * dt * alpha, dt * alpha, 0.0, 0.0],
                 q,
             )?;
-            kf.correct(s.gyro_rad_s[axis], [0.0, 1.0, 1.0], r_gyro)?;
+            kf.correct(s.gyro_rad_s[axis], [0.0, 1.0, 1.0, 0.0], r_gyro)?;
+            if let Some(d) = s.drag {
+                // Roll's velocity is body y, pitch's body x.
+                let a = d.accel_xy_m_s2[1 - axis];
+                kf.correct(a, [0.0, 0.0, 0.0, -k], r_drag)?;
+            }
             if let Some(a) = s.accel_angle_rad {
-                kf.correct(a[axis], [1.0, 0.0, 0.0], r_accel)?;
+                kf.correct(a[axis], [1.0, 0.0, 0.0, 0.0], r_accel)?;
             }
         }
         self.axes = next;
@@ -429,6 +512,7 @@ mod tests {
                     angular_acceleration_rad_s2: [alpha as f32, 0.0],
                     gyro_rad_s: [gyro as f32, 0.0],
                     accel_angle_rad: Some([accel as f32, 0.0]),
+                    drag: None,
                     dt_s: 0.005,
                 };
                 let k = kalman.update(&s).unwrap()[0];
@@ -468,6 +552,7 @@ mod tests {
             angular_acceleration_rad_s2: [1.0, -1.0],
             gyro_rad_s: [0.1, 0.0],
             accel_angle_rad: Some([0.01, 0.0]),
+            drag: None,
             dt_s: 0.005,
         };
         k.update(&good).unwrap();

@@ -57,8 +57,8 @@ pub use experiments::{
     ExperimentOutput, Figure, ReplayFigure, ThesisError, ThesisOptions, circle, circle_metrics,
     direct_integration_drift, drag_attitude_deficit, drag_point_to_point, family_defaults_check,
     filter_metrics, filters_at_rest, filters_roll_step, local_reference_following,
-    local_step_metrics, mode_name, monte_carlo_flight, monte_carlo_flights, point_to_point,
-    run_all, tracking_error, trajectory_tracking,
+    local_step_metrics, mode_name, model_estimators, monte_carlo_flight, monte_carlo_flights,
+    point_to_point, run_all, tracking_error, trajectory_tracking,
 };
 pub use metrics::{
     AngleErrorMetrics, MetricsError, StepMetrics, angle_error_metrics, circle_radial_error_pct,

@@ -14,5 +14,6 @@ mod replay_gif;
 mod sim_claims;
 mod sim_drag;
 mod sim_loop;
+mod sim_model_estimators;
 mod sim_monte_carlo;
 mod sim_trajectories;

@@ -16,6 +16,7 @@ mod filters;
 mod global;
 mod local;
 mod measure;
+mod model_estimators;
 mod monte_carlo;
 mod run_all;
 mod trajectories;
@@ -28,6 +29,7 @@ pub use local::local_reference_following;
 pub use measure::{
     circle_metrics, direct_integration_drift, filter_metrics, local_step_metrics, tracking_error,
 };
+pub use model_estimators::model_estimators;
 pub use monte_carlo::{monte_carlo_flight, monte_carlo_flights};
 pub use run_all::{ThesisError, ThesisOptions, run_all};
 pub use trajectories::trajectory_tracking;

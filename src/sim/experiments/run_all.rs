@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use super::monte_carlo::monte_carlo_rows;
 use super::{
     ExperimentOutput, circle, drag_attitude_deficit, drag_point_to_point, family_defaults_check,
-    filters_at_rest, filters_roll_step, local_reference_following, monte_carlo_flights,
-    point_to_point, run_name, trajectory_tracking,
+    filters_at_rest, filters_roll_step, local_reference_following, model_estimators,
+    monte_carlo_flights, point_to_point, run_name, trajectory_tracking,
 };
 use crate::sim::engine::SimError;
 use crate::sim::plot::write_svg;
@@ -90,6 +90,8 @@ pub fn run_all(
     all.merge(drag_point_to_point(options.seed)?);
     progress("trajectory tracking: cascade, feed-forward, geometric (issue 18)");
     all.merge(trajectory_tracking()?);
+    progress("model-based estimators: velocity from drag, wind, torque-model attitude (issue 17)");
+    all.merge(model_estimators(100, options.seed)?);
     progress("the family's shipped safety limits, for comparison");
     all.merge(family_defaults_check(options.seed)?);
     if options.monte_carlo_seeds > 0 {

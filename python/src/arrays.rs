@@ -1,0 +1,121 @@
+//! numpy in and out: array-likes of any dtype in (converted to float64), float64 arrays out.
+
+use std::borrow::Cow;
+
+use numpy::ndarray::Array2;
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// A 1-D array-like (list, tuple, any numeric numpy dtype), as float64.
+pub(crate) type In1<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
+/// A 2-D array-like, as float64.
+pub(crate) type In2<'py> = PyArrayLike2<'py, f64, AllowTypeChange>;
+
+/// The values of a 1-D input, borrowed when contiguous.
+pub(crate) fn slice<'a>(a: &'a In1<'_>) -> Cow<'a, [f64]> {
+    match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().to_vec()),
+    }
+}
+
+/// The rows of an `(n, K)` input as `[f64; K]`; `name` is the argument's name for the error.
+pub(crate) fn rows<const K: usize>(a: &In2<'_>, name: &str) -> PyResult<Vec<[f64; K]>> {
+    let v = a.as_array();
+    if v.ncols() != K {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (n, {K}), not {:?}",
+            v.shape()
+        )));
+    }
+    Ok(v.rows()
+        .into_iter()
+        .map(|r| core::array::from_fn(|i| r[i]))
+        .collect())
+}
+
+/// Checks that every input of an array run has the length of the first.
+pub(crate) fn same_len(lens: &[(&str, usize)]) -> PyResult<usize> {
+    let n = lens.first().map_or(0, |l| l.1);
+    for (name, len) in lens {
+        if *len != n {
+            return Err(PyValueError::new_err(format!(
+                "{name} has {len} samples, {} has {n}",
+                lens[0].0
+            )));
+        }
+    }
+    Ok(n)
+}
+
+/// A float64 1-D array.
+pub(crate) fn out1(py: Python<'_>, v: Vec<f64>) -> Bound<'_, PyArray1<f64>> {
+    v.into_pyarray(py)
+}
+
+/// A float64 `(n, K)` array from rows.
+pub(crate) fn out2<const K: usize>(
+    py: Python<'_>,
+    rows: Vec<[f64; K]>,
+) -> Bound<'_, PyArray2<f64>> {
+    let n = rows.len();
+    let flat: Vec<f64> = rows.into_iter().flatten().collect();
+    // The shape is n x K by construction.
+    Array2::from_shape_vec((n, K), flat)
+        .map(|a| a.into_pyarray(py))
+        .unwrap_or_else(|_| PyArray2::zeros(py, (0, K), false))
+}
+
+/// `[f32; K]` from `[f64; K]` (the firmware path is f32; the cast rounds to nearest).
+pub(crate) fn f32s<const K: usize>(v: [f64; K]) -> [f32; K] {
+    v.map(|x| x as f32)
+}
+
+/// `[f64; K]` from `[f32; K]` (exact).
+pub(crate) fn f64s<const K: usize>(v: [f32; K]) -> [f64; K] {
+    v.map(f64::from)
+}
+
+/// The time steps of an array run: `None` steps at the filter's fixed sample period (`step`),
+/// a number is every sample's dt (s), an array (n,) gives each sample's dt (s).
+pub(crate) enum Dt {
+    /// The fixed sample period (`step`).
+    Step,
+    /// One dt for every sample, s.
+    Const(f32),
+    /// One dt per sample, s.
+    Each(Vec<f32>),
+}
+
+impl Dt {
+    /// Reads the `dt_s` argument of a run.
+    pub(crate) fn from_arg(dt_s: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let Some(d) = dt_s else {
+            return Ok(Self::Step);
+        };
+        if let Ok(x) = d.extract::<f64>() {
+            return Ok(Self::Const(x as f32));
+        }
+        let a: In1<'_> = d.extract()?;
+        Ok(Self::Each(slice(&a).iter().map(|&x| x as f32).collect()))
+    }
+
+    /// Checks an array dt's length against the samples'.
+    pub(crate) fn check_len(&self, n: usize) -> PyResult<()> {
+        if let Self::Each(v) = self {
+            same_len(&[("samples", n), ("dt_s", v.len())])?;
+        }
+        Ok(())
+    }
+
+    /// The dt of sample `k`, None for `step`.
+    #[inline]
+    pub(crate) fn at(&self, k: usize) -> Option<f32> {
+        match self {
+            Self::Step => None,
+            Self::Const(x) => Some(*x),
+            Self::Each(v) => Some(v[k]),
+        }
+    }
+}

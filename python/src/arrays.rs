@@ -3,7 +3,9 @@
 use std::borrow::Cow;
 
 use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -118,4 +120,70 @@ impl Dt {
             Self::Each(v) => Some(v[k]),
         }
     }
+}
+
+/// A new float64 array of `n` zeros (numpy's allocator, which asks for huge pages on large
+/// arrays: a run over 10^6 samples writes its results there, not into a Vec first).
+pub(crate) fn zeros(py: Python<'_>, n: usize) -> Bound<'_, PyArray1<f64>> {
+    PyArray1::zeros(py, n, false)
+}
+
+/// The inputs of an array run of a filter: a measurement per sample (NaN: none this sample),
+/// an input per sample (a gyro rate, an acceleration), each with its argument's name.
+pub(crate) struct Samples<'a> {
+    /// Measurements (NaN: none), or None when the filter takes none.
+    pub(crate) meas: Option<(&'a [f64], &'a str)>,
+    /// Inputs, or None when the filter takes none (0 is passed).
+    pub(crate) input: Option<(&'a [f64], &'a str)>,
+}
+
+/// The results of an array run: one array, or two (angle and bias, position and velocity).
+pub(crate) type RunOut<'py> = (Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray1<f64>>>);
+
+/// Runs `f(measurement or None, input, dt or None for the fixed period)` over the samples,
+/// writing its one or two results (`two`) per sample into new arrays. An error names the
+/// sample; the samples before it have been applied.
+pub(crate) fn run_samples<'py, E: core::fmt::Display>(
+    py: Python<'py>,
+    s: &Samples<'_>,
+    dt: &Dt,
+    two: bool,
+    mut f: impl FnMut(Option<f32>, f32, Option<f32>) -> Result<[f32; 2], E>,
+) -> PyResult<RunOut<'py>> {
+    let mut lens = Vec::with_capacity(2);
+    lens.extend(s.input.map(|(v, name)| (name, v.len())));
+    lens.extend(s.meas.map(|(v, name)| (name, v.len())));
+    let n = same_len(&lens)?;
+    dt.check_len(n)?;
+    let first = zeros(py, n);
+    let second = two.then(|| zeros(py, n));
+    {
+        let mut a = first.readwrite();
+        let a = a
+            .as_slice_mut()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let mut b = second.as_ref().map(|b| b.readwrite());
+        let mut b = match b.as_mut() {
+            Some(b) => Some(
+                b.as_slice_mut()
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?,
+            ),
+            None => None,
+        };
+        for k in 0..n {
+            let z = s
+                .meas
+                .map(|(m, _)| m[k])
+                .filter(|z| !z.is_nan())
+                .map(|z| z as f32);
+            let u = s.input.map_or(0.0, |(u, _)| u[k] as f32);
+            let [x, y] = f(z, u, dt.at(k))
+                .map_err(|e| crate::errors::at_sample::<crate::errors::EstimatorError>(k, e))?;
+            a[k] = f64::from(x);
+            if let Some(b) = b.as_mut() {
+                b[k] = f64::from(y);
+            }
+        }
+    }
+    Ok((first, second))
 }

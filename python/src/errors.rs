@@ -14,6 +14,12 @@ create_exception!(
 );
 create_exception!(
     quad_sim,
+    DynamicsError,
+    QuadError,
+    "The plant refused its parameters, a time step or an input, or diverged (quad-dynamics)."
+);
+create_exception!(
+    quad_sim,
     SensorError,
     QuadError,
     "A sensor model refused its configuration or an input (quad-sensors' SensorError)."
@@ -83,6 +89,7 @@ macro_rules! into_py_err {
 }
 
 into_py_err!(
+    quad_sim::dynamics::StepError => DynamicsError,
     quad_sim::sensors::SensorError => SensorError,
     quad_sim::sensors::AllanError => AllanError,
     quad_sim::estimators::EstimatorError => EstimatorError,

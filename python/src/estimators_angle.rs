@@ -10,38 +10,10 @@ use quad_sim::estimators::{
     HighPassGyroIntegrator,
 };
 
-use crate::arrays::{Dt, In1, out1, same_len, slice};
+use crate::arrays::{Dt, In1, Samples, out1, run_samples, slice};
 use crate::errors::{self, IntoPyErr};
 
 type Arr<'py> = Bound<'py, PyArray1<f64>>;
-
-/// Runs `f(k, rate, accel angle or None for NaN, dt or None for step)` over the samples,
-/// collecting `out(filter)` after each.
-fn run_angles(
-    rate: &[f64],
-    accel: Option<&[f64]>,
-    dt: &Dt,
-    mut f: impl FnMut(f32, Option<f32>, Option<f32>) -> Result<(f32, f32), EstimatorError>,
-) -> PyResult<(Vec<f64>, Vec<f64>)> {
-    let n = rate.len();
-    if let Some(a) = accel {
-        same_len(&[("rate_rad_s", n), ("accel_angle_rad", a.len())])?;
-    }
-    dt.check_len(n)?;
-    let mut angles = Vec::with_capacity(n);
-    let mut second = Vec::with_capacity(n);
-    for k in 0..n {
-        let a = accel
-            .map(|a| a[k])
-            .filter(|a| !a.is_nan())
-            .map(|a| a as f32);
-        let (x, y) = f(rate[k] as f32, a, dt.at(k))
-            .map_err(|e| errors::at_sample::<errors::EstimatorError>(k, e))?;
-        angles.push(f64::from(x));
-        second.push(f64::from(y));
-    }
-    Ok((angles, second))
-}
 
 fn no_period() -> EstimatorError {
     EstimatorError::InvalidParameter {
@@ -94,19 +66,22 @@ macro_rules! angle_filter {
                 let period = self.period;
                 let inner = &mut self.inner;
                 let bias = $bias;
-                let (a, b) = run_angles(&slice(&rate_rad_s), Some(&slice(&accel_angle_rad)), &dt, |w, acc, dt| {
+                let (rate, accel) = (slice(&rate_rad_s), slice(&accel_angle_rad));
+                let samples = Samples {
+                    meas: Some((&accel, "accel_angle_rad")),
+                    input: Some((&rate, "rate_rad_s")),
+                };
+                let (a, b) = run_samples(py, &samples, &dt, $with_bias, |acc, w, dt| {
                     let angle = match (acc, dt) {
                         (Some(a), Some(dt)) => inner.update(w, a, dt)?,
                         (Some(a), None) => inner.step(w, a)?,
                         (None, dt) => inner.predict(w, dt.or(period).ok_or_else(no_period)?)?,
                     };
-                    Ok((angle, bias(&*inner)))
+                    Ok::<_, EstimatorError>([angle, bias(&*inner)])
                 })?;
-                let a = out1(py, a);
-                Ok(if $with_bias {
-                    (a, out1(py, b)).into_pyobject(py)?.into_any().unbind()
-                } else {
-                    a.into_any().unbind()
+                Ok(match b {
+                    Some(b) => (a, b).into_pyobject(py)?.into_any().unbind(),
+                    None => a.into_any().unbind(),
                 })
             }
         }
@@ -172,14 +147,19 @@ impl PyHighPass {
     ) -> PyResult<Arr<'py>> {
         let dt = Dt::from_arg(dt_s)?;
         let inner = &mut self.inner;
-        let (a, _) = run_angles(&slice(&rate_rad_s), None, &dt, |w, _, dt| {
+        let rate = slice(&rate_rad_s);
+        let samples = Samples {
+            meas: None,
+            input: Some((&rate, "rate_rad_s")),
+        };
+        let (a, _) = run_samples(py, &samples, &dt, false, |_, w, dt| {
             let angle = match dt {
                 Some(dt) => inner.update(w, dt)?,
                 None => inner.step(w)?,
             };
-            Ok((angle, 0.0))
+            Ok::<_, EstimatorError>([angle, 0.0])
         })?;
-        Ok(out1(py, a))
+        Ok(a)
     }
 }
 

@@ -10,33 +10,28 @@ use quad_sim::estimators::{
     PositionVelocity,
 };
 
-use crate::arrays::{Dt, In1, out1, same_len, slice};
-use crate::errors::{self, IntoPyErr};
+use crate::arrays::{Dt, In1, Samples, run_samples, same_len, slice, zeros};
+use crate::errors::IntoPyErr;
 
 type Arr<'py> = Bound<'py, PyArray1<f64>>;
 
-/// Runs `f(measurement or None for NaN, input, dt or None for step)` over the samples.
-pub(crate) fn run_filter(
-    meas: &[f64],
-    input: Option<&[f64]>,
+/// [`run_samples`] over measurements `meas` (NaN: none this sample), named `name`, and
+/// optional accelerations; the one or two (`two`) results.
+pub(crate) fn run_filter<'py>(
+    py: Python<'py>,
+    meas: (&[f64], &str),
+    accel_m_s2: Option<&[f64]>,
     dt: &Dt,
-    mut f: impl FnMut(Option<f32>, f32, Option<f32>) -> Result<[f32; 2], EstimatorError>,
-) -> PyResult<(Vec<f64>, Vec<f64>)> {
-    let n = meas.len();
-    if let Some(u) = input {
-        same_len(&[("measurements", n), ("accel_m_s2", u.len())])?;
-    }
-    dt.check_len(n)?;
-    let mut a = Vec::with_capacity(n);
-    let mut b = Vec::with_capacity(n);
-    for k in 0..n {
-        let z = Some(meas[k]).filter(|z| !z.is_nan()).map(|z| z as f32);
-        let u = input.map_or(0.0, |u| u[k] as f32);
-        let [x, y] =
-            f(z, u, dt.at(k)).map_err(|e| errors::at_sample::<errors::EstimatorError>(k, e))?;
-        a.push(f64::from(x));
-        b.push(f64::from(y));
-    }
+    two: bool,
+    f: impl FnMut(Option<f32>, f32, Option<f32>) -> Result<[f32; 2], EstimatorError>,
+) -> PyResult<(Arr<'py>, Arr<'py>)> {
+    let s = Samples {
+        meas: Some(meas),
+        input: accel_m_s2.map(|u| (u, "accel_m_s2")),
+    };
+    let (a, b) = run_samples(py, &s, dt, two, f)?;
+    // Without `two`, the second result is an empty array (callers drop it).
+    let b = b.unwrap_or_else(|| zeros(py, 0));
     Ok((a, b))
 }
 
@@ -120,7 +115,7 @@ macro_rules! first_order {
             fn run<'py>(&mut self, py: Python<'py>, u: In1<'py>, dt_s: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
                 let dt = Dt::from_arg(dt_s)?;
                 let (inner, period) = (&mut self.inner, self.period);
-                let (y, _) = run_filter(&slice(&u), None, &dt, |z, _, dt| {
+                let (y, _) = run_filter(py, (&slice(&u), "u"), None, &dt, false, |z, _, dt| {
                     let y = match (z, dt) {
                         (Some(z), Some(dt)) => inner.update(z, dt)?,
                         (Some(z), None) => inner.step(z)?,
@@ -128,7 +123,7 @@ macro_rules! first_order {
                     };
                     Ok([y, 0.0])
                 })?;
-                Ok(out1(py, y))
+                Ok(y)
             }
         }
     };
@@ -228,15 +223,22 @@ impl PyLowPassPosition {
     ) -> PyResult<(Arr<'py>, Arr<'py>)> {
         let dt = Dt::from_arg(dt_s)?;
         let (inner, period) = (&mut self.inner, self.period);
-        let (p, v) = run_filter(&slice(&position_m), None, &dt, |z, _, dt| {
-            let e = match (z, dt) {
-                (Some(z), Some(dt)) => inner.update(z, dt)?,
-                (Some(z), None) => inner.step(z)?,
-                (None, dt) => inner.predict(need_period(dt, period)?)?,
-            };
-            Ok([e.position_m, e.velocity_m_s])
-        })?;
-        Ok((out1(py, p), out1(py, v)))
+        let (p, v) = run_filter(
+            py,
+            (&slice(&position_m), "position_m"),
+            None,
+            &dt,
+            true,
+            |z, _, dt| {
+                let e = match (z, dt) {
+                    (Some(z), Some(dt)) => inner.update(z, dt)?,
+                    (Some(z), None) => inner.step(z)?,
+                    (None, dt) => inner.predict(need_period(dt, period)?)?,
+                };
+                Ok([e.position_m, e.velocity_m_s])
+            },
+        )?;
+        Ok((p, v))
     }
 }
 
@@ -281,7 +283,7 @@ macro_rules! accel_position_filter {
             ) -> PyResult<(Arr<'py>, Arr<'py>)> {
                 let dt = Dt::from_arg(dt_s)?;
                 let (inner, period) = (&mut self.inner, self.period);
-                let (p, v) = run_filter(&slice(&position_m), Some(&slice(&accel_m_s2)), &dt, |z, a, dt| {
+                let (p, v) = run_filter(py, (&slice(&position_m), "position_m"), Some(&slice(&accel_m_s2)), &dt, true, |z, a, dt| {
                     let e = match (z, dt) {
                         (Some(z), Some(dt)) => inner.update(z, a, dt)?,
                         (Some(z), None) => inner.step(z, a)?,
@@ -289,7 +291,7 @@ macro_rules! accel_position_filter {
                     };
                     Ok([e.position_m, e.velocity_m_s])
                 })?;
-                Ok((out1(py, p), out1(py, v)))
+                Ok((p, v))
             }
         }
     };

@@ -4,6 +4,7 @@
 //! the Rust message.
 
 mod arrays;
+mod dynamics;
 mod errors;
 mod estimators_angle;
 mod estimators_position;
@@ -25,6 +26,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The gravity of the estimators' tilt-to-acceleration model, m/s^2.
     m.add("GRAVITY_M_S2", quad_sim::estimators::GRAVITY_M_S2)?;
     m.add("QuadError", py.get_type::<errors::QuadError>())?;
+    m.add("DynamicsError", py.get_type::<errors::DynamicsError>())?;
     m.add("SensorError", py.get_type::<errors::SensorError>())?;
     m.add("AllanError", py.get_type::<errors::AllanError>())?;
     m.add("EstimatorError", py.get_type::<errors::EstimatorError>())?;
@@ -33,6 +35,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimError", py.get_type::<errors::SimError>())?;
     m.add("ReplayError", py.get_type::<errors::ReplayError>())?;
 
+    m.add_class::<dynamics::PyPlant>()?;
     m.add_class::<identification::PyAllanDeviation>()?;
     m.add_function(wrap_pyfunction!(identification::identify_gyro_noise, m)?)?;
 

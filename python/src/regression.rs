@@ -4,7 +4,7 @@
 use pyo3::prelude::*;
 use quad_sim::estimators::{EstimatorError, RegressionDerivative, TimedRegressionDerivative};
 
-use crate::arrays::{Dt, In1, out1, slice};
+use crate::arrays::{Dt, In1, slice};
 use crate::errors::{self, IntoPyErr};
 use crate::estimators_position::run_filter;
 
@@ -103,11 +103,11 @@ impl PyRegression {
     /// The derivative over samples (n,): (n,) per s, NaN before two samples.
     fn run<'py>(&mut self, py: Python<'py>, y: In1<'py>) -> PyResult<Arr<'py>> {
         let inner = &mut self.inner;
-        let (d, _) = run_filter(&slice(&y), None, &Dt::Step, |z, _, _| {
+        let (d, _) = run_filter(py, (&slice(&y), "y"), None, &Dt::Step, false, |z, _, _| {
             let z = z.ok_or(EstimatorError::NonFiniteMeasurement)?;
             Ok([inner.update(z)?.unwrap_or(f32::NAN), 0.0])
         })?;
-        Ok(out1(py, d))
+        Ok(d)
     }
 }
 
@@ -166,11 +166,11 @@ impl PyTimedRegression {
     ) -> PyResult<Arr<'py>> {
         let dt = Dt::from_arg(Some(dt_s))?;
         let inner = &mut self.inner;
-        let (d, _) = run_filter(&slice(&y), None, &dt, |z, _, dt| {
+        let (d, _) = run_filter(py, (&slice(&y), "y"), None, &dt, false, |z, _, dt| {
             let z = z.ok_or(EstimatorError::NonFiniteMeasurement)?;
             let dt = dt.ok_or(EstimatorError::InvalidTimeStep)?;
             Ok([inner.update(z, dt)?.unwrap_or(f32::NAN), 0.0])
         })?;
-        Ok(out1(py, d))
+        Ok(d)
     }
 }

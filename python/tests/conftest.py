@@ -21,7 +21,8 @@ def rust_reference(tmp_path_factory):
     cmd = [
         os.environ.get("CARGO", "cargo"),
         "run",
-        "--release",
+        "--profile",
+        "reference",
         "--locked",
         "--quiet",
         "--manifest-path",

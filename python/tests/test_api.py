@@ -133,6 +133,21 @@ def test_tilt_and_horizontal_acceleration():
     assert a.shape == (1, 2) and a[0, 0] == pytest.approx(0.1 * q.GRAVITY_M_S2 - 0.2, rel=1e-6)
 
 
+def test_plant_falls_and_hovers_as_newton_says():
+    plant = q.Plant()
+    plant.set_state(position_m=[0.0, 0.0, 10.0])
+    plant.step([0.0] * 4, 0.5)
+    # Free fall from rest with the rotors stopped: z = z0 - g t^2 / 2 (RK4 is exact on it).
+    assert plant.state["position_m"][2] == pytest.approx(10.0 - 0.5 * plant.gravity_m_s2 * 0.25, abs=1e-9)
+    plant.hover([1.0, 2.0, 1.5])
+    w = plant.hover_speed_rad_s
+    states = plant.run(np.full((1000, 4), w), 1e-3)
+    np.testing.assert_allclose(states["position_m"], np.tile([1.0, 2.0, 1.5], (1000, 1)), atol=1e-9)
+    with pytest.raises(q.DynamicsError):
+        plant.step([w] * 4, -1.0)
+    assert plant.state["position_m"] == pytest.approx([1.0, 2.0, 1.5], abs=1e-9)
+
+
 def test_sensor_models_generate_arrays_and_agree_with_sample():
     t = np.arange(400) * DT
     readings, due = q.Gyro(seed=3).run(t, np.zeros((400, 3)))

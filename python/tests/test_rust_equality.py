@@ -98,3 +98,12 @@ def test_flight_controller_steps_equal_rust(rust_reference):
         close(o.estimate["vertical_speed_m_s"], out["vertical_speed_m_s"])
     assert fc.mode in ("take_off", "flying")
     assert not math.isnan(fc.estimate["height_m"])
+
+
+def test_plant_equals_rust(rust_reference):
+    ref = rust_reference["plant"]
+    plant = q.Plant()
+    plant.hover(ref["hover_position_m"])
+    states = plant.run(ref["motor_speed_rad_s"], ref["dt_s"])
+    close(states["position_m"], ref["position_m"])
+    close(states["euler_rad"], ref["euler_rad"])

@@ -3,13 +3,19 @@
 //! time, never with numbers typed in. Each part writes its inputs too, where the test feeds
 //! them to the binding.
 //!
+//! `reference --bench DIR` instead times the estimators' Rust loops over the samples in
+//! `DIR/{rate,accel,fix}.f64` (raw little-endian f64, written by python/benches/bench.py), so
+//! that the bench can set the bindings' array runs beside the crates' own loops on the same data.
+//!
 //! f32 values are written as f64 (exact), f64 values with serde_json's shortest round-trip
 //! formatting (exact), so any difference pytest finds is the bindings', not the transport's.
 
 use quad_sim::control::{FlightConfig, FlightController, ImuSample, SetPoints};
+use quad_sim::dynamics::{ArDrone, Input, Model};
 use quad_sim::estimators::{
     AngleBiasKalman, AngleBiasKalmanConfig, ArDroneKalman, ArDroneKalmanConfig,
-    HighPassGyroIntegrator, PositionKalman, PositionKalmanConfig, RegressionDerivative,
+    ComplementaryFilter, EstimatorError, HighPassGyroIntegrator, LowPassPositionFilter,
+    PositionKalman, PositionKalmanConfig, RegressionDerivative,
 };
 use quad_sim::sensors::{AllanDeviation, Gyro, GyroConfig, NoiseRng, TauGrid, identify_gyro_noise};
 use serde_json::{Value, json};
@@ -189,6 +195,28 @@ fn flight() -> Value {
     json!({"height_setpoint_m": 1.0, "dt_s": 0.005, "inputs": inputs, "outputs": outputs})
 }
 
+/// The plant from its hover state at 1 m, the motor speeds stepped off hover (a yaw and a
+/// roll torque), 500 RK4 steps of 1 ms.
+fn plant() -> Value {
+    let model = Model::new(ArDrone::thesis()).expect("the thesis parameters are valid");
+    let mut state = model.hover_state();
+    state.position_m.z = 1.0;
+    let hover = state.motor_speed_rad_s[0];
+    let (mut commands, mut position, mut euler) = (vec![], vec![], vec![]);
+    for k in 0..500 {
+        let d = if k < 250 { 20.0 } else { -20.0 };
+        let c = [hover + d, hover - d, hover + d, hover - 0.5 * d];
+        state = model
+            .step(&state, &Input::MotorSpeedRadS(c), 1e-3)
+            .expect("a plausible step");
+        let e = state.euler();
+        commands.push(c);
+        position.push(<[f64; 3]>::from(state.position_m));
+        euler.push([e.roll, e.pitch, e.yaw]);
+    }
+    json!({"dt_s": 1e-3, "hover_position_m": [0.0, 0.0, 1.0], "motor_speed_rad_s": commands, "position_m": position, "euler_rad": euler})
+}
+
 /// The thesis circle experiment (figure 5.16, seed 1): its summary rows as summary.json has
 /// them, and the perfect yaw-0 run's true x, y.
 fn circle() -> Value {
@@ -207,15 +235,143 @@ fn circle() -> Value {
     })
 }
 
+/// Raw little-endian f64 samples.
+fn read_f64(path: &std::path::Path) -> std::io::Result<Vec<f32>> {
+    let bytes = std::fs::read(path)?;
+    Ok(bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])) as f32)
+        .collect())
+}
+
+/// The best of five runs of `f` over the samples, ms.
+fn best_ms(mut f: impl FnMut() -> Result<f32, EstimatorError>) -> Result<f64, EstimatorError> {
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = std::time::Instant::now();
+        std::hint::black_box(f()?);
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(best)
+}
+
+/// The estimators' own loops over the bench's samples (the cases of python/benches/bench.py,
+/// each result stored as the bindings store it), ms.
+fn bench(dir: &std::path::Path) -> Result<Value, Box<dyn std::error::Error>> {
+    let (rate, accel, fix) = (
+        read_f64(&dir.join("rate.f64"))?,
+        read_f64(&dir.join("accel.f64"))?,
+        read_f64(&dir.join("fix.f64"))?,
+    );
+    let dt = 0.005;
+    let mut out = vec![0.0f64; rate.len()];
+    let mut out2 = vec![0.0f64; rate.len()];
+    let mut t = serde_json::Map::new();
+    let mut k = AngleBiasKalman::with_sample_period(AngleBiasKalmanConfig::default(), dt)?;
+    t.insert(
+        "AngleBiasKalman".into(),
+        json!(best_ms(|| {
+            for i in 0..rate.len() {
+                out[i] = f64::from(k.step(rate[i], accel[i])?);
+                out2[i] = f64::from(k.bias_rad_s());
+            }
+            std::hint::black_box((&out, &out2));
+            Ok(k.angle_rad())
+        })?),
+    );
+    let mut d = ArDroneKalman::with_sample_period(ArDroneKalmanConfig::default(), dt)?;
+    t.insert(
+        "ArDroneKalman".into(),
+        json!(best_ms(|| {
+            for i in 0..rate.len() {
+                out[i] = f64::from(d.step(rate[i], accel[i])?);
+                out2[i] = f64::from(d.bias_rad_s());
+            }
+            std::hint::black_box((&out, &out2));
+            Ok(d.angle_rad())
+        })?),
+    );
+    let mut c = ComplementaryFilter::with_sample_period(0.5, dt)?;
+    t.insert(
+        "ComplementaryFilter".into(),
+        json!(best_ms(|| {
+            for i in 0..rate.len() {
+                out[i] = f64::from(c.step(rate[i], accel[i])?);
+            }
+            std::hint::black_box(&out);
+            Ok(c.angle_rad())
+        })?),
+    );
+    let mut h = HighPassGyroIntegrator::with_sample_period(2.0, dt)?;
+    t.insert(
+        "HighPassGyroIntegrator".into(),
+        json!(best_ms(|| {
+            for i in 0..rate.len() {
+                out[i] = f64::from(h.step(rate[i])?);
+            }
+            std::hint::black_box(&out);
+            Ok(h.angle_rad())
+        })?),
+    );
+    let mut p = PositionKalman::with_sample_period(PositionKalmanConfig::default(), dt)?;
+    t.insert(
+        "PositionKalman".into(),
+        json!(best_ms(|| {
+            for i in 0..fix.len() {
+                let e = p.step(fix[i], accel[i])?;
+                (out[i], out2[i]) = (f64::from(e.position_m), f64::from(e.velocity_m_s));
+            }
+            std::hint::black_box((&out, &out2));
+            Ok(p.estimate().position_m)
+        })?),
+    );
+    let mut l = LowPassPositionFilter::with_sample_period(0.05, 0.1, dt)?;
+    t.insert(
+        "LowPassPositionFilter".into(),
+        json!(best_ms(|| {
+            for i in 0..fix.len() {
+                let e = l.step(fix[i])?;
+                (out[i], out2[i]) = (f64::from(e.position_m), f64::from(e.velocity_m_s));
+            }
+            std::hint::black_box((&out, &out2));
+            Ok(l.estimate().position_m)
+        })?),
+    );
+    let mut r = RegressionDerivative::<3>::new(0.04)?;
+    t.insert(
+        "RegressionDerivative".into(),
+        json!(best_ms(|| {
+            for i in 0..fix.len() {
+                out[i] = r.update(fix[i])?.map_or(f64::NAN, f64::from);
+            }
+            std::hint::black_box(&out);
+            Ok(out[0] as f32)
+        })?),
+    );
+    Ok(Value::Object(t))
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let (Some("--bench"), Some(dir)) = (args.get(1).map(String::as_str), args.get(2)) {
+        match bench(std::path::Path::new(dir)) {
+            Ok(v) => println!("{v}"),
+            Err(e) => {
+                eprintln!("bench: {e}");
+                std::process::exit(1);
+            }
+        }
+        return;
+    }
     let Some(path) = std::env::args().nth(1) else {
-        eprintln!("usage: quad-sim-python-reference OUT.json");
+        eprintln!("usage: quad-sim-python-reference OUT.json | --bench DIR");
         std::process::exit(2);
     };
     let all = json!({
         "allan": allan(),
         "estimators": estimators(),
         "flight": flight(),
+        "plant": plant(),
         "circle": circle(),
     });
     if let Err(e) = std::fs::write(&path, all.to_string()) {

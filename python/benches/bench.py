@@ -1,0 +1,104 @@
+"""Speed of the bindings from Python, written to docs/results.md (section `python-bindings`).
+
+    python python/benches/bench.py [--no-write]
+
+Measures one FlightController.step called from Python (the issue's bound: 5 us) and each
+estimator's array run over 10^6 samples (bound: 20 ms), best of several repeats; beside each run,
+the same estimator's own Rust loop over the same samples (python/reference --bench), which
+separates the bindings' cost from the filter's. Pipes the table into benches/results.py (the
+one writer of docs/results.md). Needs the package installed (`pip install ./python`) and cargo;
+`--no-write` only prints.
+"""
+
+import json
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import tempfile
+import timeit
+
+import numpy as np
+
+import quad_sim as q
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+N = 1_000_000
+DT = 0.005
+
+
+def best_s(fn, number, repeat=7):
+    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+
+def step_us():
+    fc = q.FlightController(q.FlightConfig.ardrone())
+    sp = q.SetPoints(height_m=1.0)
+    # Take off first, so the timed steps run the closed loop (mode "flying").
+    for k in range(2000):
+        fc.step((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), DT, 0.27 + min(k, 400) * 0.0018 if k % 8 == 0 else None, sp)
+    gyro, accel = (0.001, -0.002, 0.0), (0.01, 0.0, 1.0)
+    t = best_s(lambda: fc.step(gyro, accel, DT, None, sp), number=100_000)
+    return t * 1e6, fc.mode
+
+
+def rust_loops_ms(samples):
+    """The estimators' own Rust loops over the same samples (python/reference --bench), ms."""
+    with tempfile.TemporaryDirectory() as d:
+        for name, values in samples.items():
+            values.astype("<f8").tofile(os.path.join(d, name + ".f64"))
+        out = subprocess.run(
+            [
+                os.environ.get("CARGO", "cargo"), "run", "--release", "--locked", "--quiet",
+                "--manifest-path", str(ROOT / "python" / "Cargo.toml"),
+                "-p", "quad-sim-python-reference", "--", "--bench", d,
+            ],
+            check=True, capture_output=True, text=True,
+        ).stdout
+    return json.loads(out)
+
+
+def runs_ms():
+    rng = np.random.default_rng(1)
+    rate = 0.01 * rng.standard_normal(N)
+    accel = 0.05 * rng.standard_normal(N)
+    fix = rng.standard_normal(N)
+    cases = [
+        ("AngleBiasKalman", "run(rate, accel)", lambda: q.AngleBiasKalman(sample_period_s=DT).run(rate, accel)),
+        ("ArDroneKalman", "run(rate, accel)", lambda: q.ArDroneKalman(sample_period_s=DT).run(rate, accel)),
+        ("ComplementaryFilter", "run(rate, accel)", lambda: q.ComplementaryFilter(0.5, DT).run(rate, accel)),
+        ("HighPassGyroIntegrator", "run(rate)", lambda: q.HighPassGyroIntegrator(2.0, DT).run(rate)),
+        ("PositionKalman", "run(fix, accel)", lambda: q.PositionKalman(sample_period_s=DT).run(fix, accel)),
+        ("LowPassPositionFilter", "run(fix)", lambda: q.LowPassPositionFilter(0.05, 0.1, DT).run(fix)),
+        ("RegressionDerivative", "run(y)", lambda: q.RegressionDerivative(0.04).run(fix)),
+    ]
+    rust = rust_loops_ms({"rate": rate, "accel": accel, "fix": fix})
+    return [(f"{cls}.{call}", best_s(fn, number=1, repeat=5) * 1e3, rust[cls]) for cls, call, fn in cases]
+
+
+def main():
+    us, mode = step_us()
+    rows = runs_ms()
+    lines = [
+        f"Python {platform.python_version()}, numpy {np.__version__}, quad_sim {q.__version__} (release build, "
+        "`pip install ./python`). Best of 7 x 100000 steps and of 5 runs.",
+        "",
+        "| what | from Python | the Rust loop alone | bound (issue 19) |",
+        "|---|---|---|---|",
+        f"| one `FlightController.step` (mode {mode}) | {us:.2f} us | | 5 us |",
+    ]
+    lines += [f"| `{name}`, 10^6 samples | {ms:.1f} ms | {rust:.1f} ms | 20 ms |" for name, ms, rust in rows]
+    table = "\n".join(lines) + "\n"
+    print(table)
+    if "--no-write" not in sys.argv:
+        subprocess.run(
+            [sys.executable, str(ROOT / "benches" / "results.py"), "python-bindings", "python python/benches/bench.py"],
+            input=table,
+            text=True,
+            check=True,
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -5,11 +5,12 @@
 # before the C ABI step.
 #
 #   1. packages: python3-venv and python3-dev from Debian when missing (apt-get update first)
-#   2. cargo fmt --check and clippy -D warnings of python/ (the bindings and the reference program)
-#   3. a venv, `pip install ./python pytest numpy` (the README's command: maturin builds the
+#   2. a venv, `pip install ./python pytest numpy` (the README's command: maturin builds the
 #      extension module from the registries' PyO3 and numpy crates)
-#   4. `python -m pytest python/tests` (the README's command), which also builds and runs
+#   3. `python -m pytest python/tests` (the README's command), which also builds and runs
 #      python/reference, the Rust program whose results the tests compare with
+#   4. python/examples/thesis_circle.py (without matplotlib: the summary and the replay)
+#   5. cargo fmt --check and clippy -D warnings of python/ (the bindings and the reference program)
 #
 # Environment: CARGO_TARGET_DIR (default target/; this script builds in its python/ folder and
 # removes it at the end, unless PYTHON_KEEP_BUILD=1), PYTHON (default python3).
@@ -47,6 +48,10 @@ CARGO_TARGET_DIR=$BUILD/cargo "$VENV_PY" -m pip install -q ./python pytest numpy
 
 step "python -m pytest python/tests"
 CARGO_TARGET_DIR=$BUILD/cargo "$VENV_PY" -m pytest python/tests
+
+step "the example: the thesis circle from Python (its summary and replay; no matplotlib here)"
+"$VENV_PY" python/examples/thesis_circle.py "$BUILD/examples"
+test -s "$BUILD/examples/thesis_circle.html"
 
 step "formatting and clippy of python/ (outside the root workspace)"
 cargo fmt --manifest-path python/Cargo.toml --all -- --check

@@ -21,8 +21,30 @@ fn no_period() -> EstimatorError {
     }
 }
 
-/// The methods every gyro + accelerometer angle filter shares.
+/// The methods every gyro + accelerometer angle filter shares; `tau` adds the constructor of
+/// the first-order ones, `(time_constant_s, sample_period_s=None)`.
 macro_rules! angle_filter {
+    ($py:ident, tau = $rust:ty, { $($extra:tt)* }) => {
+        angle_filter!($py, bias = |_: &$rust| 0.0f32, with_bias = false, {
+            #[new]
+            #[pyo3(signature = (time_constant_s, sample_period_s = None))]
+            fn new(time_constant_s: f32, sample_period_s: Option<f32>) -> PyResult<Self> {
+                let inner = match sample_period_s {
+                    Some(t) => <$rust>::with_sample_period(time_constant_s, t),
+                    None => <$rust>::new(time_constant_s),
+                }
+                .py()?;
+                Ok(Self { inner, period: sample_period_s })
+            }
+
+            /// Sets the angle (rad).
+            fn reset(&mut self, angle_rad: f32) -> PyResult<()> {
+                self.inner.reset(angle_rad).py()
+            }
+
+            $($extra)*
+        });
+    };
     ($py:ident, bias = $bias:expr, with_bias = $with_bias:literal, { $($ctor:tt)* }) => {
         #[pymethods]
         impl $py {
@@ -171,31 +193,7 @@ pub(crate) struct PyComplementary {
     period: Option<f32>,
 }
 
-angle_filter!(
-    PyComplementary,
-    bias = |_: &ComplementaryFilter| 0.0f32,
-    with_bias = false,
-    {
-        #[new]
-        #[pyo3(signature = (time_constant_s, sample_period_s = None))]
-        fn new(time_constant_s: f32, sample_period_s: Option<f32>) -> PyResult<Self> {
-            let inner = match sample_period_s {
-                Some(t) => ComplementaryFilter::with_sample_period(time_constant_s, t),
-                None => ComplementaryFilter::new(time_constant_s),
-            }
-            .py()?;
-            Ok(Self {
-                inner,
-                period: sample_period_s,
-            })
-        }
-
-        /// Sets the angle (rad).
-        fn reset(&mut self, angle_rad: f32) -> PyResult<()> {
-            self.inner.reset(angle_rad).py()
-        }
-    }
-);
+angle_filter!(PyComplementary, tau = ComplementaryFilter, {});
 
 /// The simplified complementary filter of thesis 4.14, 4.15:
 /// `angle = alpha (angle + rate dt) + (1 - alpha) accel_angle`, `alpha = tau / (tau + dt)`.
@@ -205,41 +203,17 @@ pub(crate) struct PyAlphaComplementary {
     period: Option<f32>,
 }
 
-angle_filter!(
-    PyAlphaComplementary,
-    bias = |_: &AlphaComplementaryFilter| 0.0f32,
-    with_bias = false,
-    {
-        #[new]
-        #[pyo3(signature = (time_constant_s, sample_period_s = None))]
-        fn new(time_constant_s: f32, sample_period_s: Option<f32>) -> PyResult<Self> {
-            let inner = match sample_period_s {
-                Some(t) => AlphaComplementaryFilter::with_sample_period(time_constant_s, t),
-                None => AlphaComplementaryFilter::new(time_constant_s),
-            }
-            .py()?;
-            Ok(Self {
-                inner,
-                period: sample_period_s,
-            })
-        }
-
-        /// The thesis' tuning form: alpha in [0, 1) at the fixed period `sample_period_s` (s).
-        #[staticmethod]
-        fn from_alpha(alpha: f32, sample_period_s: f32) -> PyResult<Self> {
-            let inner = AlphaComplementaryFilter::from_alpha(alpha, sample_period_s).py()?;
-            Ok(Self {
-                inner,
-                period: Some(sample_period_s),
-            })
-        }
-
-        /// Sets the angle (rad).
-        fn reset(&mut self, angle_rad: f32) -> PyResult<()> {
-            self.inner.reset(angle_rad).py()
-        }
+angle_filter!(PyAlphaComplementary, tau = AlphaComplementaryFilter, {
+    /// The thesis' tuning form: alpha in [0, 1) at the fixed period `sample_period_s` (s).
+    #[staticmethod]
+    fn from_alpha(alpha: f32, sample_period_s: f32) -> PyResult<Self> {
+        let inner = AlphaComplementaryFilter::from_alpha(alpha, sample_period_s).py()?;
+        Ok(Self {
+            inner,
+            period: Some(sample_period_s),
+        })
     }
-);
+});
 
 /// Configuration of AngleBiasKalman (thesis 4.16-4.24), in density form. The default is the
 /// AR.Drone driver's tuning: ARW^2 = 0.001 rad^2/s, BRW^2 = 0.003 rad^2/s^3, sigma_z^2 = 0.69

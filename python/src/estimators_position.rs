@@ -41,6 +41,13 @@ fn need_period(dt: Option<f32>, period: Option<f32>) -> Result<f32, EstimatorErr
     })
 }
 
+fn estimate(position_m: f32, velocity_m_s: f32) -> PositionVelocity {
+    PositionVelocity {
+        position_m,
+        velocity_m_s,
+    }
+}
+
 fn pv(e: PositionVelocity) -> (f32, f32) {
     (e.position_m, e.velocity_m_s)
 }
@@ -198,12 +205,7 @@ impl PyLowPassPosition {
 
     /// Sets position (m) and velocity (m/s).
     fn reset(&mut self, position_m: f32, velocity_m_s: f32) -> PyResult<()> {
-        self.inner
-            .reset(PositionVelocity {
-                position_m,
-                velocity_m_s,
-            })
-            .py()
+        self.inner.reset(estimate(position_m, velocity_m_s)).py()
     }
 
     /// (position m, velocity m/s) now.
@@ -331,12 +333,7 @@ accel_position_filter!(PyPositionComplementary, PositionComplementaryFilter, {
 
     /// Sets position (m) and velocity (m/s).
     fn reset(&mut self, position_m: f32, velocity_m_s: f32) -> PyResult<()> {
-        self.inner
-            .reset(PositionVelocity {
-                position_m,
-                velocity_m_s,
-            })
-            .py()
+        self.inner.reset(estimate(position_m, velocity_m_s)).py()
     }
 });
 
@@ -408,10 +405,7 @@ accel_position_filter!(PyPositionKalman, PositionKalman, {
         position_std_m: f32,
         velocity_std_m_s: f32,
     ) -> PyResult<()> {
-        let e = PositionVelocity {
-            position_m,
-            velocity_m_s,
-        };
+        let e = estimate(position_m, velocity_m_s);
         self.inner.reset(e, position_std_m, velocity_std_m_s).py()
     }
 

@@ -37,6 +37,10 @@ macro_rules! windows {
             fn derivative(&self) -> Option<f32> { each!(self, f => f.derivative()) }
             fn reset(&mut self) { each!(self, f => f.reset()) }
             fn reset_to(&mut self, v: f32, d: f32) -> Result<(), EstimatorError> { each!(self, f => f.reset_to(v, d)) }
+            /// The array run, dispatched on the window once, not per sample.
+            fn run<'py>(&mut self, py: Python<'py>, y: &[f64]) -> PyResult<Arr<'py>> {
+                each!(self, f => run_uniform(py, f, y))
+            }
         }
 
         impl Timed {
@@ -50,11 +54,41 @@ macro_rules! windows {
             fn derivative(&self) -> Option<f32> { each!(self, f => f.derivative()) }
             fn reset(&mut self) { each!(self, f => f.reset()) }
             fn reset_to(&mut self, v: f32, d: f32, t: f32) -> Result<(), EstimatorError> { each!(self, f => f.reset_to(v, d, t)) }
+            /// The array run, dispatched on the window once, not per sample.
+            fn run<'py>(&mut self, py: Python<'py>, y: &[f64], dt: &Dt) -> PyResult<Arr<'py>> {
+                each!(self, f => run_timed(py, f, y, dt))
+            }
         }
     };
 }
 
 windows!(2 => W2, 3 => W3, 4 => W4, 5 => W5, 6 => W6, 7 => W7, 8 => W8, 10 => W10, 16 => W16);
+
+fn run_uniform<'py, const N: usize>(
+    py: Python<'py>,
+    f: &mut RegressionDerivative<N>,
+    y: &[f64],
+) -> PyResult<Arr<'py>> {
+    let (d, _) = run_filter(py, (y, "y"), None, &Dt::Step, false, |z, _, _| {
+        let z = z.ok_or(EstimatorError::NonFiniteMeasurement)?;
+        Ok([f.update(z)?.unwrap_or(f32::NAN), 0.0])
+    })?;
+    Ok(d)
+}
+
+fn run_timed<'py, const N: usize>(
+    py: Python<'py>,
+    f: &mut TimedRegressionDerivative<N>,
+    y: &[f64],
+    dt: &Dt,
+) -> PyResult<Arr<'py>> {
+    let (d, _) = run_filter(py, (y, "y"), None, dt, false, |z, _, dt| {
+        let z = z.ok_or(EstimatorError::NonFiniteMeasurement)?;
+        let dt = dt.ok_or(EstimatorError::InvalidTimeStep)?;
+        Ok([f.update(z, dt)?.unwrap_or(f32::NAN), 0.0])
+    })?;
+    Ok(d)
+}
 
 fn bad_window(window: usize) -> PyErr {
     errors::to_py::<errors::EstimatorError>(format!("window {window} is not one of {WINDOWS:?}"))
@@ -102,12 +136,7 @@ impl PyRegression {
 
     /// The derivative over samples (n,): (n,) per s, NaN before two samples.
     fn run<'py>(&mut self, py: Python<'py>, y: In1<'py>) -> PyResult<Arr<'py>> {
-        let inner = &mut self.inner;
-        let (d, _) = run_filter(py, (&slice(&y), "y"), None, &Dt::Step, false, |z, _, _| {
-            let z = z.ok_or(EstimatorError::NonFiniteMeasurement)?;
-            Ok([inner.update(z)?.unwrap_or(f32::NAN), 0.0])
-        })?;
-        Ok(d)
+        self.inner.run(py, &slice(&y))
     }
 }
 
@@ -165,12 +194,6 @@ impl PyTimedRegression {
         dt_s: &Bound<'py, PyAny>,
     ) -> PyResult<Arr<'py>> {
         let dt = Dt::from_arg(Some(dt_s))?;
-        let inner = &mut self.inner;
-        let (d, _) = run_filter(py, (&slice(&y), "y"), None, &dt, false, |z, _, dt| {
-            let z = z.ok_or(EstimatorError::NonFiniteMeasurement)?;
-            let dt = dt.ok_or(EstimatorError::InvalidTimeStep)?;
-            Ok([inner.update(z, dt)?.unwrap_or(f32::NAN), 0.0])
-        })?;
-        Ok(d)
+        self.inner.run(py, &slice(&y), &dt)
     }
 }

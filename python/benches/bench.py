@@ -82,7 +82,9 @@ def main():
     rows = runs_ms()
     lines = [
         f"Python {platform.python_version()}, numpy {np.__version__}, quad_sim {q.__version__} (release build, "
-        "`pip install ./python`). Best of 7 x 100000 steps and of 5 runs.",
+        "`pip install ./python`). Best of 7 x 100000 steps and of 5 runs; load average "
+        f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores when the runs started (a shared machine "
+        "inflates every figure, the Rust loops' too).",
         "",
         "| what | from Python | the Rust loop alone | bound (issue 19) |",
         "|---|---|---|---|",

@@ -163,20 +163,24 @@ pub(crate) fn run_samples<'py, E: core::fmt::Display>(
             .as_slice_mut()
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let mut b = second.as_ref().map(|b| b.readwrite());
-        let mut b = match b.as_mut() {
+        let b = match b.as_mut() {
             Some(b) => Some(
                 b.as_slice_mut()
                     .map_err(|e| PyValueError::new_err(e.to_string()))?,
             ),
             None => None,
         };
+        // Every slice cut to n, so that the compiler sees each index in bounds.
+        let meas = s.meas.map(|(m, _)| &m[..n]);
+        let input = s.input.map(|(u, _)| &u[..n]);
+        let a = &mut a[..n];
+        let mut b = b.map(|b| &mut b[..n]);
         for k in 0..n {
-            let z = s
-                .meas
-                .map(|(m, _)| m[k])
-                .filter(|z| !z.is_nan())
-                .map(|z| z as f32);
-            let u = s.input.map_or(0.0, |(u, _)| u[k] as f32);
+            let z = meas.and_then(|m| {
+                let z = m[k];
+                (!z.is_nan()).then_some(z as f32)
+            });
+            let u = input.map_or(0.0, |u| u[k] as f32);
             let [x, y] = f(z, u, dt.at(k))
                 .map_err(|e| crate::errors::at_sample::<crate::errors::EstimatorError>(k, e))?;
             a[k] = f64::from(x);

@@ -9,7 +9,10 @@
  * the set-point clamps (tilt limit, height range), the mode check (flying / landing with the
  * landing cut-off), the fix-age clock, the per-channel limit flags of the mixer, and the whole
  * output record (PWM counts, fractions, speeds, mode, estimates, limits, rejected counter, the
- * set points flown).
+ * set points flown), and the fault handling of issue 20: the sonar's innovation gate with its
+ * stand-in prediction and re-acquisition count, the height's staleness clocks, the stale-height
+ * thrust hold and descent, the motor fault detector (attitude error with a limited mixer
+ * channel) and its latch, and the fault bits of the output.
  * It still leaves out what only configurability costs in Rust: the run-time choice of
  * estimator, derivative mode, derivative low-pass, anti-windup strategy and mixing (here fixed
  * at compile time), the overflow-safe fallback of the PID, and the bounding of mixer demands.
@@ -80,16 +83,21 @@ typedef struct {
   float motor[4];
   float tilt_sp, hmin, hmax, cutoff, fix_age; int mode, rejected; int lim[4];
   float ref[4]; /* the set points the loops flew: height, roll, pitch, yaw */
+  /* Faults: the sonar gate, the height's clocks, the stale hold, the motor fault detector. */
+  float h_gate, h_since, h_age, h_cand, h_timeout, stale_hold, descent_frac, descent_s;
+  int h_run, h_reacquire;
+  float mf_err, mf_s, mf_clock, mf_cutoff; int motor_fault, faults;
 } ctl;
 
 /* The output record of one step (FlightOutput). */
 typedef struct {
   float frac[4]; unsigned short pwm[4]; float speed[4]; int mode;
   float roll, pitch, yaw, rate[3], h, vz, pos[4], fix_age; int lim[4]; int fix_rejected; int rejected;
-  float ref[4];
+  float ref[4]; int faults;
 } output;
 
 enum { MOTORS_OFF, TAKE_OFF, FLYING, LANDING };
+enum { F_HEIGHT_REFUSED = 1, F_HEIGHT_STALE = 4, F_MOTOR = 16, F_DESCENDING = 32 };
 
 /* -1 limited above, +1 below, 0 free (Limit::of). */
 static int limit_of(float demanded, float achieved) {
@@ -148,6 +156,7 @@ static void fill_output(const ctl *c, const float g[3], output *o) {
   o->h = c->h; o->vz = c->vz; for (int i = 0; i < 4; i++) o->pos[i] = 0.0f;
   o->fix_age = c->fix_age; o->fix_rejected = 0; o->rejected = c->rejected;
   for (int i = 0; i < 4; i++) o->ref[i] = c->ref[i];
+  o->faults = c->faults;
 }
 
 /* Opaque to main (no inlining, cloning or other interprocedural use of main's constants):
@@ -177,17 +186,39 @@ __attribute__((noipa)) static int step(ctl *c, const float g[3], const float acc
   c->sphi = sinf(c->roll); c->cphi = cosf(c->roll); c->sth = sinf(c->pitch); c->cth = cosf(c->pitch);
   c->yaw = wrapf(c->yaw + yr * dt);
   c->fix_age += dt;
-  if (newh) { c->hbuf[c->hhead] = h; c->hhead = (c->hhead + 1) % 3; if (c->hn < 3) c->hn++;
+  c->h_since += dt; c->h_age += dt;
+  int refused = 0;
+  if (newh) {
+    /* The innovation gate against the prediction; a refused reading's place is taken by the
+     * prediction, and enough consistent refusals restart the window on the reading. */
+    float pred = c->h + c->vz * c->h_since, use = h;
+    if (c->hn > 0 && !(fabsf(h - pred) <= c->h_gate)) {
+      c->h_run = c->h_run > 0 && fabsf(h - c->h_cand) <= c->h_gate ? c->h_run + 1 : 1;
+      if (c->h_run >= c->h_reacquire) { c->hn = 0; c->h_run = 0; c->vz = 0.0f; } else { use = pred; refused = 1; }
+    } else c->h_run = 0;
+    c->h_cand = h;
+    c->hbuf[c->hhead] = use; c->hhead = (c->hhead + 1) % 3; if (c->hn < 3) c->hn++;
     if (c->hn == 3) { float y0 = c->hbuf[c->hhead], y2 = c->hbuf[(c->hhead + 2) % 3]; c->vz = (y2 - y0) / 2.0f / 0.04f; }
-    c->h = h; }
+    c->h = use; c->h_since = 0.0f; if (!refused) c->h_age = 0.0f; }
   c->rejected = 0;
   /* Mode: flying while the height set point is positive, else landing down to the cut-off. */
   float target = clampf(sp_h, c->hmin, c->hmax);
   if (sp_h > 0) { c->mode = FLYING; } else { c->mode = LANDING; target = 0.0f; }
+  /* Faults first: a stale height holds the hover thrust, then descends; a motor fault lands. */
+  float h_over = c->h_age - c->h_timeout;
+  c->faults = (h_over > 0 ? F_HEIGHT_STALE : 0) | (c->motor_fault ? F_MOTOR : 0);
+  int stop = 0;
+  if (c->motor_fault || h_over > c->stale_hold) {
+    c->faults |= F_DESCENDING; c->mode = LANDING; target = 0.0f;
+    stop = (c->motor_fault && c->h < c->mf_cutoff) || h_over > c->stale_hold + c->descent_s; }
   float d = clampf(target - c->href, -0.3f * dt, 0.5f * dt); c->href += d;
-  if (c->mode == LANDING && c->h < c->cutoff) {
-    c->mode = MOTORS_OFF; for (int i = 0; i < 4; i++) { c->motor[i] = 0.0f; c->ref[i] = 0.0f; }
+  if (stop || (c->mode == LANDING && c->h < c->cutoff)) {
+    c->mode = MOTORS_OFF; c->faults = c->motor_fault ? F_MOTOR : 0;
+    for (int i = 0; i < 4; i++) { c->motor[i] = 0.0f; c->ref[i] = 0.0f; }
     fill_output(c, g, o); return 0; }
+  int degraded = c->motor_fault || h_over > 0;
+  if (degraded && c->motor_fault) sp_y = c->yaw;
+  if (degraded && h_over > 0) c->href = c->h;
   sp_r = clampf(sp_r, -c->tilt_sp, c->tilt_sp); sp_p = clampf(sp_p, -c->tilt_sp, c->tilt_sp);
   c->ref[0] = c->href; c->ref[1] = sp_r; c->ref[2] = sp_p; c->ref[3] = sp_y;
   float u[4];
@@ -198,9 +229,16 @@ __attribute__((noipa)) static int step(ctl *c, const float g[3], const float acc
   float vs = maxf(c->cphi * c->cth, c->tiltcos), k = 1.0f / sqrtf(vs);
   float ach[4];
   float dem[4] = {u[0] * k, u[1], u[2], u[3]};
+  if (degraded && h_over > 0) dem[0] = c->hover * (h_over > c->stale_hold ? sqrtf(c->descent_frac) : 1.0f) * k;
   mix(c, dem[0], dem[1], dem[2], dem[3], c->motor, ach);
   for (int i = 0; i < 4; i++) c->lim[i] = limit_of(dem[i], ach[i]);
   c->st[0].ach = ach[0] / k; c->st[1].ach = ach[1]; c->st[2].ach = ach[2]; c->st[3].ach = ach[3];
+  /* The motor fault detector: the attitude error first, the limits only when it is large. */
+  float err = maxf(fabsf(c->ref[1] - c->roll), fabsf(c->ref[2] - c->pitch));
+  if (err > c->mf_err && (c->lim[1] || c->lim[2] || c->lim[3])) {
+    c->mf_clock += dt; if (c->mf_clock > c->mf_s) c->motor_fault = 1;
+  } else c->mf_clock = 0.0f;
+  c->faults |= refused ? F_HEIGHT_REFUSED : 0;
   fill_output(c, g, o);
   return 0;
 }
@@ -218,6 +256,8 @@ int main(int argc, char **argv) {
   c.href = 1.0f; c.h = 1.0f; c.hover = W; c.tiltcos = cosf(0.6f); c.wmin = 1566.6f; c.wmax = 4261;
   c.cmin = 56; c.cmax = 511; c.smin = 1416.5f; c.kcount = 455.0f / (4261.0f - 1416.5f);
   c.tilt_sp = 0.20943951f; c.hmin = 0.4f; c.hmax = 6.0f; c.cutoff = 0.3f; c.mode = FLYING;
+  c.h_gate = 0.3f; c.h_reacquire = 5; c.h_timeout = 0.5f; c.stale_hold = 2.0f; c.descent_frac = 0.9f;
+  c.descent_s = 3.0f; c.mf_err = 0.35f; c.mf_s = 0.25f; c.mf_cutoff = 1.0f;
   float gs[64][3];
   for (int k = 0; k < 64; k++) { float t = k * 0.005f; gs[k][0] = 0.01f * sinf(3 * t); gs[k][1] = -0.02f * cosf(2 * t); gs[k][2] = 0.003f; }
   float acc[3] = {0.01f, -0.005f, 1.0f};
@@ -229,7 +269,8 @@ int main(int argc, char **argv) {
   printf("%u\n", s);
   if (argc > 2) {
     /* ./step N records: after the N timed steps, the output records of 16 more in flight and
-     * of 16 landing below the cut-off (motors off), one line each (CI compares the two forms of
+     * of 16 landing below the cut-off (motors off once the sonar's gate has taken the jump to
+     * 0.1 m as a real step, at the 5th reading), one line each (CI compares the two forms of
      * the output record with this). */
     for (int k = 0; k < 32; k++) {
       int landing = k >= 16;

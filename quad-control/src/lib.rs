@@ -30,7 +30,7 @@ mod util;
 pub use allocation::PhysicalAllocator;
 pub use design::{LocalDesign, LoopDesign};
 pub use flight::{
-    AttitudeEstimator, Estimate, FlightConfig, FlightController, FlightError, FlightLoops,
+    AttitudeEstimator, Estimate, Faults, FlightConfig, FlightController, FlightError, FlightLoops,
     FlightMode, FlightOutput, ImuSample, LoopOutput, MAX_ACCEL_G, MAX_GYRO_RAD_S, MAX_HEIGHT_M,
     PWM_FULL_SCALE, PositionFilterKind, PositionFix, Rejected, SetPoints,
 };

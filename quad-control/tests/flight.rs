@@ -3,94 +3,13 @@
 //! 25 Hz), on the ground at first: take-off, hover, position hold at a yaw, landing, failsafe.
 
 use quad_control::{
-    AttitudeEstimator, FlightConfig, FlightController, FlightError, FlightMode, FlightOutput,
-    GlobalController, ImuSample, LocalSetpoint, PositionFix, SetPoints, TiltReference,
+    AttitudeEstimator, FlightConfig, FlightController, FlightError, FlightMode, GlobalController,
+    ImuSample, LocalSetpoint, PositionFix, SetPoints, TiltReference,
 };
-use quad_dynamics::{ArDrone, Input, Model, MotorMap, State};
+use quad_dynamics::{ArDrone, Model, MotorMap};
 
-const DT: f64 = 0.005;
-const G: f64 = 9.81;
-
-struct Sim {
-    model: Model,
-    state: State,
-    input: Input,
-    k: u64,
-    /// Added to the roll and pitch gyro readings, rad/s.
-    gyro_bias_rad_s: f64,
-}
-
-impl Sim {
-    fn on_ground() -> Self {
-        Self {
-            model: Model::new(ArDrone::thesis()).unwrap(),
-            state: State::default(),
-            input: Input::MotorSpeedRadS([0.0; 4]),
-            k: 0,
-            gyro_bias_rad_s: 0.0,
-        }
-    }
-
-    fn on_ground_now(&self) -> bool {
-        self.state.position_m.z <= 0.0
-    }
-
-    fn sense(&self) -> ImuSample {
-        let mut w = self.state.angular_velocity_body_rad_s;
-        w.x += self.gyro_bias_rad_s;
-        w.y += self.gyro_bias_rad_s;
-        let f = if self.on_ground_now() {
-            resting_level_g()
-        } else {
-            let f = self.model.specific_force_body(&self.state, &self.input);
-            [f.x / G, f.y / G, f.z / G]
-        };
-        ImuSample {
-            gyro_rad_s: [w.x as f32, w.y as f32, w.z as f32],
-            accel_g: f.map(|x| x as f32),
-            height_m: (self.k.is_multiple_of(8)).then_some(self.state.position_m.z as f32),
-            dt_s: DT as f32,
-        }
-    }
-
-    fn advance(&mut self, out: &FlightOutput) {
-        self.input = Input::MotorSpeedRadS(out.motor_speed_rad_s.map(f64::from));
-        self.state = self.model.step(&self.state, &self.input, DT).unwrap();
-        if self.state.position_m.z < 0.0 {
-            // Ground contact: at rest, level.
-            let keep = self.state.position_m;
-            self.state = State {
-                position_m: keep,
-                ..State::default()
-            };
-            self.state.position_m.z = 0.0;
-        }
-        self.k += 1;
-    }
-
-    fn fix(&self) -> Option<PositionFix> {
-        // Camera fixes at 25 Hz.
-        (self.k % 8 == 4).then(|| PositionFix {
-            x_m: self.state.position_m.x as f32,
-            y_m: self.state.position_m.y as f32,
-        })
-    }
-}
-
-/// What the accelerometer reads at rest on level ground: +1 G up.
-fn resting_level_g() -> [f64; 3] {
-    [0.0, 0.0, 1.0]
-}
-
-fn run(fc: &mut FlightController, sim: &mut Sim, sp: &SetPoints, seconds: f64) -> FlightOutput {
-    let mut last = fc.output();
-    for _ in 0..(seconds / DT).round() as usize {
-        let fix = sim.fix();
-        last = fc.step(&sim.sense(), sp, fix.as_ref()).unwrap();
-        sim.advance(&last);
-    }
-    last
-}
+mod common;
+use common::{DT, G, Sim, run};
 
 /// Each attitude estimator, with the parameters the tests fly.
 fn every_attitude_estimator() -> [AttitudeEstimator; 4] {
@@ -728,6 +647,12 @@ fn an_absurd_fix_is_refused_alone_and_the_sample_still_updates_attitude_and_heig
             x_m: quad_control::MAX_POSITION_FIX_M,
             y_m: -quad_control::MAX_POSITION_FIX_M,
         };
+        // The innovation gate applies only while the last fix is younger than
+        // `fix_timeout_s`: past it, the edge is taken as it is.
+        for _ in 0..120 {
+            let o = fc.step(&sim.sense(), &sp, None).unwrap();
+            sim.advance(&o);
+        }
         let o = fc.step(&sim.sense(), &sp, Some(&edge)).unwrap();
         assert!(!o.fix_rejected, "the edge of the range is plausible");
         assert_eq!(o.estimate.fix_age_s, 0.0);
@@ -990,7 +915,11 @@ fn configurations_that_cannot_fly_are_refused_by_name() {
 /// there on the ground); a sample without a new height carries none to check.
 #[test]
 fn heights_outside_the_altimeters_range_are_refused() {
-    let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+    // The range check alone: the innovation gate wide open (it would refuse the jumps between
+    // these test heights).
+    let mut c = FlightConfig::ardrone();
+    c.height_gate_m = quad_control::MAX_HEIGHT_M;
+    let mut fc = FlightController::new(c).unwrap();
     let sample = |h: Option<f32>| ImuSample {
         accel_g: [0.0, 0.0, 1.0],
         height_m: h,

@@ -86,7 +86,7 @@ fn config(r: &mut Rng) -> QuadConfig {
     c.position_filter = r.below(4) as i32;
     for _ in 0..r.below(5) {
         let v = r.f32(1.0, 1.0);
-        match r.below(27) {
+        match r.below(36) {
             0 => c.attitude_time_constant_s = v,
             1 => c.position_time_constant_s = v,
             2 => c.velocity_time_constant_s = v,
@@ -112,7 +112,16 @@ fn config(r: &mut Rng) -> QuadConfig {
             22 => c.failsafe_thrust_fraction = v,
             23 => c.failsafe_descent_s = v,
             24 => c.fix_timeout_s = v,
-            25 => c.attitude_estimator = r.u64() as i32,
+            25 => c.height_gate_m = v,
+            26 => c.height_reacquire_readings = r.u64() as u32 % 2000,
+            27 => c.fix_gate_m = v,
+            28 => c.fix_reacquire_fixes = r.u64() as u32 % 2000,
+            29 => c.height_timeout_s = v,
+            30 => c.stale_hold_s = v,
+            31 => c.motor_fault_attitude_error_rad = v,
+            32 => c.motor_fault_s = v,
+            33 => c.motor_fault_cutoff_m = v,
+            34 => c.attitude_estimator = r.u64() as i32,
             _ => c.position_filter = r.u64() as i32,
         }
     }

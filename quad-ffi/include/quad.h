@@ -72,6 +72,43 @@
 #define QUAD_PWM_MAX 511
 
 /**
+ * `quad_output.faults`: this sample's new height was refused by the innovation gate
+ * (`height_gate_m`); the prediction stood in for it.
+ */
+#define QUAD_FAULT_HEIGHT_REFUSED 1
+
+/**
+ * `quad_output.faults`: this sample's position fix was refused by the innovation gate
+ * (`fix_gate_m`); the step also returns `QUAD_STATUS_FIX_REJECTED`.
+ */
+#define QUAD_FAULT_FIX_REFUSED (1 << 1)
+
+/**
+ * `quad_output.faults`: in flight, no accepted height for longer than `height_timeout_s`: the
+ * thrust is held at hover, then (after `stale_hold_s`) the descent.
+ */
+#define QUAD_FAULT_HEIGHT_STALE (1 << 2)
+
+/**
+ * `quad_output.faults`: a position hold without a fix for longer than `fix_timeout_s`: level
+ * hold, then (after `stale_hold_s`) a landing.
+ */
+#define QUAD_FAULT_POSITION_STALE (1 << 3)
+
+/**
+ * `quad_output.faults`: a motor cannot deliver (attitude error with the mixer saturated for
+ * `motor_fault_s`): landing giving up yaw, motors off below `motor_fault_cutoff_m`. Latched
+ * until the next take-off.
+ */
+#define QUAD_FAULT_MOTOR (1 << 4)
+
+/**
+ * `quad_output.faults`: the descent of a stale sensor or a motor fault is under way (mode
+ * `LANDING`; positive height set points do not interrupt it).
+ */
+#define QUAD_FAULT_DESCENDING (1 << 5)
+
+/**
  * Result of every `quad_` function that can fail.
  *
  * Values are explicit and stable (part of the ABI); new values may be added at the end, so a
@@ -96,8 +133,10 @@ typedef enum quad_status {
      */
     QUAD_STATUS_SETPOINT_CLAMPED = 1,
     /**
-     * The step ran but the position fix had a NaN or infinite field and was dropped (the rest
-     * of the sample was used); the output is fresh. Reported before `SETPOINT_CLAMPED`.
+     * The step ran but the position fix had a NaN or infinite field, lay beyond 1e4 m, or
+     * was refused by the innovation gate (`QUAD_FAULT_FIX_REFUSED`, `fix_gate_m`), and was
+     * dropped (the rest of the sample was used); the output is fresh. Reported before
+     * `SETPOINT_CLAMPED`.
      */
     QUAD_STATUS_FIX_REJECTED = 2,
     /**
@@ -342,9 +381,59 @@ typedef struct quad_config {
     float failsafe_descent_s;
     /**
      * A position hold is flown only while the last fix is younger than this, s (default 0.5);
-     * otherwise roll and pitch references are level.
+     * otherwise roll and pitch references are level (`QUAD_FAULT_POSITION_STALE`).
      */
     float fix_timeout_s;
+    /**
+     * Innovation gate of the altimeter, m, in 0.01..10 (default 0.3; 10 never refuses): a new
+     * height farther than this from the prediction (height plus vertical speed times the time
+     * since the last height) is refused (`QUAD_FAULT_HEIGHT_REFUSED`) and the prediction
+     * stands in for it.
+     */
+    float height_gate_m;
+    /**
+     * Refused heights in a row, each within `height_gate_m` of the one before, after which the
+     * last is taken as a real step (a table, an offset), 1..1000 (default 5: 0.2 s at 25 Hz).
+     */
+    uint32_t height_reacquire_readings;
+    /**
+     * Innovation gate of the position fixes, m per axis, in 0.01..1e4 (default 0.2): a fix
+     * farther than this from the predicted position is refused
+     * (`QUAD_STATUS_FIX_REJECTED`, `QUAD_FAULT_FIX_REFUSED`) while the last fix is younger
+     * than `fix_timeout_s`.
+     */
+    float fix_gate_m;
+    /**
+     * Refused fixes in a row, each within `fix_gate_m` of the one before, after which the
+     * position filter restarts on the last, 1..1000 (default 5).
+     */
+    uint32_t fix_reacquire_fixes;
+    /**
+     * In flight, no accepted height for longer than this, s, in (0, 60] (default 0.5), holds
+     * the thrust at hover (`QUAD_FAULT_HEIGHT_STALE`).
+     */
+    float height_timeout_s;
+    /**
+     * A stale height or position is held this long, s, in 0..60 (default 2), then the
+     * descent starts (`QUAD_FAULT_DESCENDING`): for the height at
+     * `failsafe_thrust_fraction` of hover thrust for `failsafe_descent_s`, then motors off;
+     * for the position a closed-loop landing.
+     */
+    float stale_hold_s;
+    /**
+     * Motor fault: roll or pitch off its reference by more than this, rad, in (0, pi]
+     * (default 0.35 = 20 deg), with a mixer channel limited, for `motor_fault_s`.
+     */
+    float motor_fault_attitude_error_rad;
+    /**
+     * See `motor_fault_attitude_error_rad`; s, in (0, 10] (default 0.25).
+     */
+    float motor_fault_s;
+    /**
+     * After a motor fault (`QUAD_FAULT_MOTOR`) the controller lands giving up yaw and stops the
+     * motors below this height, m, in 0..`height_max_m` (default 1).
+     */
+    float motor_fault_cutoff_m;
 } quad_config;
 
 /**
@@ -600,6 +689,12 @@ typedef struct quad_output {
      * step; all zero with the motors off).
      */
     struct quad_reference reference;
+    /**
+     * The faults the controller sees and is handling, `QUAD_FAULT_*` bits (0 in a flight
+     * without faults). The gates' bits (`HEIGHT_REFUSED`, `FIX_REFUSED`) are of this sample
+     * and 0 on a rejected step; the others are the state after the last accepted step.
+     */
+    uint32_t faults;
 } quad_output;
 
 /**
@@ -860,6 +955,15 @@ const char *quad_status_str(int32_t status);
  * sample with `QUAD_STATUS_OUT_OF_RANGE`): |gyro| <= 100 rad/s per axis, |accelerometer| <=
  * 100 G per axis (981 m/s^2 in the SI form), |height| <= 100 m (10000 cm); `dt_s` within
  * `dt_min_s..dt_max_s` of the configuration (else `QUAD_STATUS_INVALID_DT`).
+ *
+ * Faults (`out->faults`, `QUAD_FAULT_*` bits; `FlightConfig` and `quad_config` name the
+ * thresholds): a new height or a fix far from the filter's prediction is refused
+ * (`HEIGHT_REFUSED`, `FIX_REFUSED`) until enough consistent refusals show a real step; a
+ * height stale in flight holds the hover thrust (`HEIGHT_STALE`), a position hold without
+ * fixes holds level (`POSITION_STALE`), each for `stale_hold_s`, then descends
+ * (`DESCENDING`, mode `QUAD_MODE_LANDING`); a motor that cannot deliver (`MOTOR`) lands giving
+ * up yaw and stops the motors below `motor_fault_cutoff_m`. A driver logs the bits and may
+ * warn the pilot; the controller reacts by itself.
  *
  * Status, and what `*out` then holds:
  * - `QUAD_STATUS_OK`, `QUAD_STATUS_SETPOINT_CLAMPED`, `QUAD_STATUS_FIX_REJECTED`: the step

@@ -140,8 +140,40 @@ pub struct QuadConfig {
     /// Failsafe descent duration, s, then motors off (default 3).
     pub failsafe_descent_s: f32,
     /// A position hold is flown only while the last fix is younger than this, s (default 0.5);
-    /// otherwise roll and pitch references are level.
+    /// otherwise roll and pitch references are level (`QUAD_FAULT_POSITION_STALE`).
     pub fix_timeout_s: f32,
+    /// Innovation gate of the altimeter, m, in 0.01..10 (default 0.3; 10 never refuses): a new
+    /// height farther than this from the prediction (height plus vertical speed times the time
+    /// since the last height) is refused (`QUAD_FAULT_HEIGHT_REFUSED`) and the prediction
+    /// stands in for it.
+    pub height_gate_m: f32,
+    /// Refused heights in a row, each within `height_gate_m` of the one before, after which the
+    /// last is taken as a real step (a table, an offset), 1..1000 (default 5: 0.2 s at 25 Hz).
+    pub height_reacquire_readings: u32,
+    /// Innovation gate of the position fixes, m per axis, in 0.01..1e4 (default 0.2): a fix
+    /// farther than this from the predicted position is refused
+    /// (`QUAD_STATUS_FIX_REJECTED`, `QUAD_FAULT_FIX_REFUSED`) while the last fix is younger
+    /// than `fix_timeout_s`.
+    pub fix_gate_m: f32,
+    /// Refused fixes in a row, each within `fix_gate_m` of the one before, after which the
+    /// position filter restarts on the last, 1..1000 (default 5).
+    pub fix_reacquire_fixes: u32,
+    /// In flight, no accepted height for longer than this, s, in (0, 60] (default 0.5), holds
+    /// the thrust at hover (`QUAD_FAULT_HEIGHT_STALE`).
+    pub height_timeout_s: f32,
+    /// A stale height or position is held this long, s, in 0..60 (default 2), then the
+    /// descent starts (`QUAD_FAULT_DESCENDING`): for the height at
+    /// `failsafe_thrust_fraction` of hover thrust for `failsafe_descent_s`, then motors off;
+    /// for the position a closed-loop landing.
+    pub stale_hold_s: f32,
+    /// Motor fault: roll or pitch off its reference by more than this, rad, in (0, pi]
+    /// (default 0.35 = 20 deg), with a mixer channel limited, for `motor_fault_s`.
+    pub motor_fault_attitude_error_rad: f32,
+    /// See `motor_fault_attitude_error_rad`; s, in (0, 10] (default 0.25).
+    pub motor_fault_s: f32,
+    /// After a motor fault (`QUAD_FAULT_MOTOR`) the controller lands giving up yaw and stops the
+    /// motors below this height, m, in 0..`height_max_m` (default 1).
+    pub motor_fault_cutoff_m: f32,
 }
 
 impl QuadConfig {
@@ -220,6 +252,15 @@ impl QuadConfig {
             failsafe_thrust_fraction: f.failsafe_thrust_fraction,
             failsafe_descent_s: f.failsafe_descent_s,
             fix_timeout_s: f.fix_timeout_s,
+            height_gate_m: f.height_gate_m,
+            height_reacquire_readings: f.height_reacquire_readings,
+            fix_gate_m: f.fix_gate_m,
+            fix_reacquire_fixes: f.fix_reacquire_fixes,
+            height_timeout_s: f.height_timeout_s,
+            stale_hold_s: f.stale_hold_s,
+            motor_fault_attitude_error_rad: f.motor_fault_attitude_error_rad,
+            motor_fault_s: f.motor_fault_s,
+            motor_fault_cutoff_m: f.motor_fault_cutoff_m,
         }
     }
 
@@ -277,6 +318,15 @@ impl QuadConfig {
         f.failsafe_thrust_fraction = self.failsafe_thrust_fraction;
         f.failsafe_descent_s = self.failsafe_descent_s;
         f.fix_timeout_s = self.fix_timeout_s;
+        f.height_gate_m = self.height_gate_m;
+        f.height_reacquire_readings = self.height_reacquire_readings;
+        f.fix_gate_m = self.fix_gate_m;
+        f.fix_reacquire_fixes = self.fix_reacquire_fixes;
+        f.height_timeout_s = self.height_timeout_s;
+        f.stale_hold_s = self.stale_hold_s;
+        f.motor_fault_attitude_error_rad = self.motor_fault_attitude_error_rad;
+        f.motor_fault_s = self.motor_fault_s;
+        f.motor_fault_cutoff_m = self.motor_fault_cutoff_m;
         f.validate().map_err(|_| QuadStatus::InvalidConfig)?;
         Ok(f)
     }

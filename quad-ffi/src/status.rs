@@ -24,8 +24,10 @@ pub enum QuadStatus {
     /// `height_min_m..height_max_m`, a negative height taken as 0 = motors off); the output is
     /// fresh.
     SetpointClamped = 1,
-    /// The step ran but the position fix had a NaN or infinite field and was dropped (the rest
-    /// of the sample was used); the output is fresh. Reported before `SETPOINT_CLAMPED`.
+    /// The step ran but the position fix had a NaN or infinite field, lay beyond 1e4 m, or
+    /// was refused by the innovation gate (`QUAD_FAULT_FIX_REFUSED`, `fix_gate_m`), and was
+    /// dropped (the rest of the sample was used); the output is fresh. Reported before
+    /// `SETPOINT_CLAMPED`.
     FixRejected = 2,
     /// A required pointer argument was NULL. What was written then is each function's own
     /// rule: the out-pointers that are not NULL are set as documented (`quad_controller_new`:
@@ -88,7 +90,9 @@ impl QuadStatus {
         match self {
             Self::Ok => c"ok",
             Self::SetpointClamped => c"set point clamped to the configured limits",
-            Self::FixRejected => c"position fix NaN or infinite, dropped",
+            Self::FixRejected => {
+                c"position fix refused (not finite, out of range or outside the gate), dropped"
+            }
             Self::NullPointer => c"a required pointer was NULL",
             Self::InvalidConfig => c"invalid configuration",
             Self::InvalidSample => c"sample field NaN or infinite",

@@ -218,6 +218,15 @@ where
 /// 100 G per axis (981 m/s^2 in the SI form), |height| <= 100 m (10000 cm); `dt_s` within
 /// `dt_min_s..dt_max_s` of the configuration (else `QUAD_STATUS_INVALID_DT`).
 ///
+/// Faults (`out->faults`, `QUAD_FAULT_*` bits; `FlightConfig` and `quad_config` name the
+/// thresholds): a new height or a fix far from the filter's prediction is refused
+/// (`HEIGHT_REFUSED`, `FIX_REFUSED`) until enough consistent refusals show a real step; a
+/// height stale in flight holds the hover thrust (`HEIGHT_STALE`), a position hold without
+/// fixes holds level (`POSITION_STALE`), each for `stale_hold_s`, then descends
+/// (`DESCENDING`, mode `QUAD_MODE_LANDING`); a motor that cannot deliver (`MOTOR`) lands giving
+/// up yaw and stops the motors below `motor_fault_cutoff_m`. A driver logs the bits and may
+/// warn the pilot; the controller reacts by itself.
+///
 /// Status, and what `*out` then holds:
 /// - `QUAD_STATUS_OK`, `QUAD_STATUS_SETPOINT_CLAMPED`, `QUAD_STATUS_FIX_REJECTED`: the step
 ///   ran; `*out` is fresh and `rejected_in_row` is 0.

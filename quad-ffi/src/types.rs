@@ -4,13 +4,48 @@
 //! positive right side down, pitch positive nose down, yaw positive counter-clockwise seen from
 //! above (the AR.Drone 1 driver's "facing up is positive" convention, which is also quad's).
 
-use quad_control::{FlightMode, FlightOutput, LocalSetpoint};
+use quad_control::{Faults, FlightMode, FlightOutput, LocalSetpoint};
 
 /// Standard gravity as the AR.Drone driver converts it: 1 G = 9.81 m/s^2.
 pub const QUAD_G_M_S2: f32 = 9.81;
 
 /// Largest PWM command of the motor board (9 bits).
 pub const QUAD_PWM_MAX: u16 = 511;
+
+/// `quad_output.faults`: this sample's new height was refused by the innovation gate
+/// (`height_gate_m`); the prediction stood in for it.
+pub const QUAD_FAULT_HEIGHT_REFUSED: u32 = 1;
+/// `quad_output.faults`: this sample's position fix was refused by the innovation gate
+/// (`fix_gate_m`); the step also returns `QUAD_STATUS_FIX_REJECTED`.
+pub const QUAD_FAULT_FIX_REFUSED: u32 = 1 << 1;
+/// `quad_output.faults`: in flight, no accepted height for longer than `height_timeout_s`: the
+/// thrust is held at hover, then (after `stale_hold_s`) the descent.
+pub const QUAD_FAULT_HEIGHT_STALE: u32 = 1 << 2;
+/// `quad_output.faults`: a position hold without a fix for longer than `fix_timeout_s`: level
+/// hold, then (after `stale_hold_s`) a landing.
+pub const QUAD_FAULT_POSITION_STALE: u32 = 1 << 3;
+/// `quad_output.faults`: a motor cannot deliver (attitude error with the mixer saturated for
+/// `motor_fault_s`): landing giving up yaw, motors off below `motor_fault_cutoff_m`. Latched
+/// until the next take-off.
+pub const QUAD_FAULT_MOTOR: u32 = 1 << 4;
+/// `quad_output.faults`: the descent of a stale sensor or a motor fault is under way (mode
+/// `LANDING`; positive height set points do not interrupt it).
+pub const QUAD_FAULT_DESCENDING: u32 = 1 << 5;
+
+/// The `QUAD_FAULT_*` bits of a step's faults.
+#[must_use]
+pub(crate) fn fault_bits(f: &Faults) -> u32 {
+    [
+        (f.height_refused, QUAD_FAULT_HEIGHT_REFUSED),
+        (f.fix_refused, QUAD_FAULT_FIX_REFUSED),
+        (f.height_stale, QUAD_FAULT_HEIGHT_STALE),
+        (f.position_stale, QUAD_FAULT_POSITION_STALE),
+        (f.motor_fault, QUAD_FAULT_MOTOR),
+        (f.descending, QUAD_FAULT_DESCENDING),
+    ]
+    .iter()
+    .fold(0, |bits, &(on, bit)| bits | (u32::from(on) * bit))
+}
 
 /// One calibrated navboard sample in the AR.Drone 1 driver's own units.
 ///
@@ -280,6 +315,10 @@ pub struct QuadOutput {
     /// The set points the height and attitude loops flew in this step (unchanged on a rejected
     /// step; all zero with the motors off).
     pub reference: QuadReference,
+    /// The faults the controller sees and is handling, `QUAD_FAULT_*` bits (0 in a flight
+    /// without faults). The gates' bits (`HEIGHT_REFUSED`, `FIX_REFUSED`) are of this sample
+    /// and 0 on a rejected step; the others are the state after the last accepted step.
+    pub faults: u32,
 }
 
 /// `pwm / 511` rounded up to a float: the fraction whose product with 511 truncates to `pwm`,
@@ -326,6 +365,7 @@ impl QuadOutput {
                 fix_age_s: e.fix_age_s,
             },
             reference: QuadReference::of(&o.reference),
+            faults: fault_bits(&o.faults),
         }
     }
 
@@ -355,5 +395,6 @@ impl QuadOutput {
             yaw_rad: 0.0,
             height_m: 0.0,
         },
+        faults: 0,
     };
 }

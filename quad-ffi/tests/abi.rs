@@ -874,9 +874,11 @@ fn struct_layouts_are_stable() {
         (16, 4)
     );
     assert_eq!(offset_of!(QuadOutput, reference), 100);
+    // The fault bits were appended after them.
+    assert_eq!(offset_of!(QuadOutput, faults), 116);
     assert_eq!(
         (size_of::<QuadOutput>(), align_of::<QuadOutput>()),
-        (116, 4)
+        (120, 4)
     );
 }
 
@@ -1026,4 +1028,46 @@ fn documented_integrator_bands_are_the_flight_controllers() {
     ] {
         assert!(doc.contains(row), "header lacks {row}");
     }
+}
+
+/// Issue 20: the innovation gates reach the C output. A sonar spike to 600 cm on the ground sets
+/// `QUAD_FAULT_HEIGHT_REFUSED` and leaves the height estimate; a fix 0.3 m off the last one
+/// gives `QUAD_STATUS_FIX_REJECTED` with `QUAD_FAULT_FIX_REFUSED`; a clean step has no bit.
+#[test]
+fn the_gates_set_their_fault_bits() {
+    let h = Handle::new();
+    let off = QuadSetpoint::default();
+    let fix = QuadPositionFix { x_m: 1.0, y_m: 2.0 };
+    for _ in 0..20 {
+        let (status, out) = h.step(&level(), &off, Some(&fix));
+        assert_eq!(status, QuadStatus::Ok);
+        assert_eq!(out.faults, 0);
+    }
+    let spike = QuadSample {
+        h_cm: 600.0,
+        ..level()
+    };
+    let (status, out) = h.step(&spike, &off, None);
+    assert_eq!(status, QuadStatus::Ok);
+    assert_eq!(out.faults, QUAD_FAULT_HEIGHT_REFUSED);
+    assert!(
+        (out.estimate.height_m - 0.3).abs() < 1e-3,
+        "{:?}",
+        out.estimate
+    );
+    let outlier = QuadPositionFix { x_m: 1.3, y_m: 2.0 };
+    let (status, out) = h.step(&level(), &off, Some(&outlier));
+    assert_eq!(status, QuadStatus::FixRejected);
+    assert_eq!(out.faults, QUAD_FAULT_FIX_REFUSED);
+    assert!((out.estimate.x_m - 1.0).abs() < 1e-3, "{:?}", out.estimate);
+    // The bits are distinct.
+    let all = [
+        QUAD_FAULT_HEIGHT_REFUSED,
+        QUAD_FAULT_FIX_REFUSED,
+        QUAD_FAULT_HEIGHT_STALE,
+        QUAD_FAULT_POSITION_STALE,
+        QUAD_FAULT_MOTOR,
+        QUAD_FAULT_DESCENDING,
+    ];
+    assert_eq!(all.iter().fold(0, |a, b| a | b).count_ones(), 6);
 }

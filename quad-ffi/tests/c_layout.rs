@@ -123,6 +123,14 @@ fn c_struct_layouts_equal_rust() {
             offset_of!(QuadConfig, fix_timeout_s).to_string(),
         ),
         (
+            "quad_config.height_reacquire_readings",
+            offset_of!(QuadConfig, height_reacquire_readings).to_string(),
+        ),
+        (
+            "quad_config.motor_fault_cutoff_m",
+            offset_of!(QuadConfig, motor_fault_cutoff_m).to_string(),
+        ),
+        (
             "quad_sample",
             size(size_of::<QuadSample>(), align_of::<QuadSample>()),
         ),
@@ -225,6 +233,10 @@ fn c_struct_layouts_equal_rust() {
         (
             "quad_output.reference",
             offset_of!(QuadOutput, reference).to_string(),
+        ),
+        (
+            "quad_output.faults",
+            offset_of!(QuadOutput, faults).to_string(),
         ),
         (
             "quad_status",

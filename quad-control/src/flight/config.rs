@@ -9,7 +9,7 @@ use num_traits::Float;
 use quad_dynamics::MotorMap;
 use quad_estimators::{
     AngleBiasKalman, AngleBiasKalmanConfig, ArDroneKalman, ArDroneKalmanConfig, AttitudePair,
-    ComplementaryFilter, HighPassGyroIntegrator, LowPassPositionFilter,
+    ComplementaryFilter, HighPassGyroIntegrator, LowPassPositionFilter, MAX_POSITION_FIX_M,
     PositionComplementaryConfig, PositionComplementaryFilter, PositionKalman, PositionKalmanConfig,
     PositionPair,
 };
@@ -128,8 +128,56 @@ pub struct FlightConfig {
     /// sample), then motors off.
     pub failsafe_descent_s: f32,
     /// A position set point is flown only while the last fix is younger than this, s, in
-    /// `(0, 60]`; otherwise the tilt references are zero (hold level).
+    /// `(0, 60]`; otherwise the tilt references are zero (hold level), and the output reports
+    /// [`crate::Faults::position_stale`].
     pub fix_timeout_s: f32,
+    /// Innovation gate of the altimeter, m, in `[0.01, MAX_HEIGHT_M]` (`MAX_HEIGHT_M` never
+    /// refuses): a new height farther than this from the prediction (the height estimate plus
+    /// the vertical speed times the time since the last height) is refused, and the prediction
+    /// stands in for it. Default 0.3 m: a spike to the sonar's 6 m ceiling, or to its 0.26 m
+    /// floor from above 0.56 m, is refused, while between two heights (40 ms) the drone moves a
+    /// few centimetres at most.
+    pub height_gate_m: f32,
+    /// Re-acquisition of the altimeter: this many refused heights in a row, each within
+    /// `height_gate_m` of the one before (a real step, such as flying over a table, or a
+    /// persistent offset, not a scatter of spikes), and the last is accepted: the height and
+    /// its regression restart from it (vertical speed 0). In `[1, 1000]`; default 5 (0.2 s at
+    /// 25 Hz).
+    pub height_reacquire_readings: u32,
+    /// Innovation gate of the position fixes, m per earth axis, in `[0.01, MAX_POSITION_FIX_M]`:
+    /// a fix farther than this on either axis from the prediction (the position estimate plus
+    /// its velocity times the fix age) is refused, no filter sees it. Applied only while the
+    /// last fix is younger than `fix_timeout_s` (an older prediction is not trusted: the next
+    /// plausible fix is taken as it is). Default 0.2 m: about 8 standard deviations of the
+    /// Kinect's measured noise (0.026 m), below the 0.3 m outliers of the issue's fault
+    /// catalogue.
+    pub fix_gate_m: f32,
+    /// Re-acquisition of the fixes: this many refused fixes in a row, each within
+    /// `fix_gate_m` of the one before on both axes, and the last restarts the position filter
+    /// on it. In `[1, 1000]`; default 5 (1/6 s at 30 Hz).
+    pub fix_reacquire_fixes: u32,
+    /// In closed-loop flight, no accepted height for longer than this, s, in `(0, 60]`, makes
+    /// the height stale ([`crate::Faults::height_stale`]): the thrust is held at hover (tilt
+    /// compensated) while the attitude and position loops fly on. Default 0.5 s (12 heights at
+    /// 25 Hz).
+    pub height_timeout_s: f32,
+    /// How long a stale sensor is held before the descent starts, s, in `[0, 60]`: the height
+    /// after `height_timeout_s + stale_hold_s` descends open loop on thrust
+    /// (`failsafe_thrust_fraction` of hover, `failsafe_descent_s`, then motors off); the
+    /// position after `fix_timeout_s + stale_hold_s` lands closed loop. Default 2 s.
+    pub stale_hold_s: f32,
+    /// Motor fault detection: roll or pitch off its reference by more than this, rad, in
+    /// `(0, pi]`, while the mixer limits a channel (roll, pitch or yaw), for longer than
+    /// `motor_fault_s`. Default 0.35 rad (20 degrees): above the 12 degree tilt set point limit,
+    /// so a healthy drone in flight does not reach it.
+    pub motor_fault_attitude_error_rad: f32,
+    /// See `motor_fault_attitude_error_rad`; s, in `(0, 10]`. Default 0.25 s.
+    pub motor_fault_s: f32,
+    /// After a motor fault the controller lands giving up yaw, and stops the motors once the
+    /// height estimate is below this, m, in `[0, height_max_m]` (at once if it already is).
+    /// Default 1 m: a drop from there is what the hull takes (4.4 m/s), a flip from higher
+    /// is not.
+    pub motor_fault_cutoff_m: f32,
 }
 
 impl FlightConfig {
@@ -139,7 +187,10 @@ impl FlightConfig {
     /// [0.1 ms, 100 ms], 12 degree tilt and 0.4..6 m height set points (the driver's limits),
     /// spin-up at 255 counts ramping to hover in 1 s, climb 0.5 m/s, descent 0.3 m/s, landing
     /// cut-off 0.3 m, failsafe after 40 rejected samples (0.2 s) with 90 % hover thrust for
-    /// 3 s, fix timeout 0.5 s.
+    /// 3 s, fix timeout 0.5 s; innovation gates 0.3 m (height) and 0.2 m (fixes) with
+    /// re-acquisition after 5 consistent refusals, height timeout 0.5 s, stale sensors held
+    /// 2 s before descending; a motor fault after 0.25 s of 20 degrees attitude error with a
+    /// limited mixer, motors off after it below 1 m.
     ///
     /// # Example
     /// ```
@@ -175,6 +226,15 @@ impl FlightConfig {
             failsafe_thrust_fraction: 0.9,
             failsafe_descent_s: 3.0,
             fix_timeout_s: 0.5,
+            height_gate_m: 0.3,
+            height_reacquire_readings: 5,
+            fix_gate_m: 0.2,
+            fix_reacquire_fixes: 5,
+            height_timeout_s: 0.5,
+            stale_hold_s: 2.0,
+            motor_fault_attitude_error_rad: 0.35,
+            motor_fault_s: 0.25,
+            motor_fault_cutoff_m: 1.0,
         }
     }
 
@@ -197,7 +257,7 @@ impl FlightConfig {
         let within = |x: f32, lo: f32, hi: f32| x >= lo && x <= hi;
         let above = |x: f32, lo: f32, hi: f32| x > lo && x <= hi;
         let pwm = f32::from(PWM_FULL_SCALE);
-        let checks: [(bool, &'static str); 16] = [
+        let checks: [(bool, &'static str); 25] = [
             (within(self.dt_min_s, 1e-6, 1.0), "dt_min_s"),
             (within(self.dt_max_s, self.dt_min_s, 1.0), "dt_max_s"),
             (
@@ -238,6 +298,37 @@ impl FlightConfig {
                 "failsafe_descent_s",
             ),
             (above(self.fix_timeout_s, 0.0, 60.0), "fix_timeout_s"),
+            (
+                within(self.height_gate_m, 0.01, MAX_HEIGHT_M),
+                "height_gate_m",
+            ),
+            (
+                (1..=1000).contains(&self.height_reacquire_readings),
+                "height_reacquire_readings",
+            ),
+            (
+                within(self.fix_gate_m, 0.01, MAX_POSITION_FIX_M),
+                "fix_gate_m",
+            ),
+            (
+                (1..=1000).contains(&self.fix_reacquire_fixes),
+                "fix_reacquire_fixes",
+            ),
+            (above(self.height_timeout_s, 0.0, 60.0), "height_timeout_s"),
+            (within(self.stale_hold_s, 0.0, 60.0), "stale_hold_s"),
+            (
+                above(
+                    self.motor_fault_attitude_error_rad,
+                    0.0,
+                    core::f32::consts::PI,
+                ),
+                "motor_fault_attitude_error_rad",
+            ),
+            (above(self.motor_fault_s, 0.0, 10.0), "motor_fault_s"),
+            (
+                within(self.motor_fault_cutoff_m, 0.0, self.height_max_m),
+                "motor_fault_cutoff_m",
+            ),
         ];
         for (ok, field) in checks {
             if !ok {

@@ -128,7 +128,8 @@ pub struct Estimate {
     /// Body rates (p, q, r) from the gyro, rad/s: the derivative inputs of the attitude PIDs (as
     /// in the thesis and the driver; equal to the Euler rates near level).
     pub body_rate_rad_s: [f32; 3],
-    /// Height above ground, m (the last altimeter reading).
+    /// Height above ground, m: the last altimeter reading the innovation gate accepted (or the
+    /// prediction that stood in for a refused one, see [`Faults::height_refused`]).
     pub height_m: f32,
     /// Vertical speed, m/s (up positive): the regression over the last 3 heights.
     pub vertical_speed_m_s: f32,
@@ -157,8 +158,9 @@ pub struct FlightOutput {
     pub reference: LocalSetpoint,
     /// Which mixer channels were limited in the last closed-loop step.
     pub limits: ChannelLimits,
-    /// `true` if a position fix came with this sample but was refused (not finite, or beyond
-    /// `MAX_POSITION_FIX_M`): no filter saw it, and the rest of the sample was used.
+    /// `true` if a position fix came with this sample but was refused (not finite, beyond
+    /// `MAX_POSITION_FIX_M`, or outside the innovation gate: then also
+    /// [`Faults::fix_refused`]): no filter saw it, and the rest of the sample was used.
     pub fix_rejected: bool,
     /// `true` if the user's height set point (negative, flown as 0; or positive, outside
     /// `[height_min_m, height_max_m]`) or roll or pitch set point (beyond `max_tilt_setpoint_rad`, without a position set point)
@@ -166,6 +168,36 @@ pub struct FlightOutput {
     pub setpoint_clamped: bool,
     /// Rejected samples in a row, up to and including this one (0 after an accepted sample).
     pub rejected_in_a_row: u32,
+    /// The sensor and motor faults the controller sees and is reacting to (all `false` in a
+    /// flight without faults); see [`Faults`].
+    pub faults: Faults,
+}
+
+/// The faults the step detected and is handling, for the driver to read
+/// ([`FlightOutput::faults`]; the C API's `quad_output.faults` bits `QUAD_FAULT_*`).
+///
+/// | flag | set when | reaction |
+/// |---|---|---|
+/// | `height_refused` | this sample's new height lay outside `height_gate_m` of the prediction | the prediction stands in for it (height and regression window), until `height_reacquire_readings` consistent refused readings are taken as a real step |
+/// | `fix_refused` | this sample's fix lay outside `fix_gate_m` of the prediction (per axis) | no filter sees it, until `fix_reacquire_fixes` consistent refused fixes restart the filter on the new position |
+/// | `height_stale` | no accepted height for longer than `height_timeout_s` in closed-loop flight | the thrust is held at hover (tilt compensated), the attitude and position loops fly on; after `stale_hold_s` more, a descent at `failsafe_thrust_fraction` of hover for `failsafe_descent_s`, then motors off |
+/// | `position_stale` | a position set point is flown and the last fix is older than `fix_timeout_s` | level hold on the gyro (tilt references zero); after `stale_hold_s` more, a closed-loop landing that positive set points do not interrupt |
+/// | `motor_fault` | roll or pitch missed its reference by more than `motor_fault_attitude_error_rad` with a mixer channel limited, for longer than `motor_fault_s` | a landing giving up yaw (yaw reference = estimate), motors off below `motor_fault_cutoff_m`; latched until the next take-off |
+/// | `descending` | a stale sensor's or a motor fault's descent is under way | as above |
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Faults {
+    /// The new height of this sample was refused by the innovation gate.
+    pub height_refused: bool,
+    /// The position fix of this sample was refused by the innovation gate.
+    pub fix_refused: bool,
+    /// No accepted height for longer than `height_timeout_s` while flying.
+    pub height_stale: bool,
+    /// No fix for longer than `fix_timeout_s` while a position set point is flown.
+    pub position_stale: bool,
+    /// A motor cannot deliver (latched until the next take-off).
+    pub motor_fault: bool,
+    /// The descent of a stale sensor or a motor fault is under way.
+    pub descending: bool,
 }
 
 /// Why a sample (or a configuration) was rejected.

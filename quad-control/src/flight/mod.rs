@@ -15,13 +15,13 @@ mod supervisor;
 pub use config::{AttitudeEstimator, FlightConfig, PositionFilterKind};
 pub use control::{FlightLoops, LoopOutput};
 pub use io::{
-    Estimate, FlightError, FlightMode, FlightOutput, ImuSample, MAX_ACCEL_G, MAX_GYRO_RAD_S,
-    MAX_HEIGHT_M, PWM_FULL_SCALE, PositionFix, Rejected, SetPoints,
+    Estimate, Faults, FlightError, FlightMode, FlightOutput, ImuSample, MAX_ACCEL_G,
+    MAX_GYRO_RAD_S, MAX_HEIGHT_M, PWM_FULL_SCALE, PositionFix, Rejected, SetPoints,
 };
 
 use estimation::Estimation;
 use output::MotorOutput;
-use supervisor::{Command, Mode, Plan, Supervisor};
+use supervisor::{Command, Freshness, Mode, Plan, Supervisor};
 
 use crate::local::LocalSetpoint;
 use crate::mixer::ChannelLimits;
@@ -99,6 +99,7 @@ impl FlightController {
     /// covariance (a calibration, not flight state); rebuild with `new` to clear those too.
     pub fn reset(&mut self) {
         self.enter_motors_off(false);
+        self.supervisor.clear_faults();
         self.estimation.reset();
         self.rejected = 0;
     }
@@ -161,13 +162,20 @@ impl FlightController {
     }
 
     /// The output for the current state (the last command and the current estimates), with
-    /// `fix_rejected` and `setpoint_clamped` false.
+    /// `fix_rejected`, `setpoint_clamped` and the gates' flags (`faults.height_refused`,
+    /// `faults.fix_refused`) false.
     #[must_use]
     pub fn output(&self) -> FlightOutput {
-        self.output_with(false, false)
+        self.output_with(false, false, Faults::default())
     }
 
-    fn output_with(&self, fix_rejected: bool, setpoint_clamped: bool) -> FlightOutput {
+    /// The output record; `gates` brings the estimation's flags of this sample.
+    fn output_with(
+        &self,
+        fix_rejected: bool,
+        setpoint_clamped: bool,
+        gates: Faults,
+    ) -> FlightOutput {
         let commands = self.motors.commands(self.command.motor_speed_rad_s);
         FlightOutput {
             motor_fraction: commands.fraction,
@@ -180,6 +188,11 @@ impl FlightController {
             fix_rejected,
             setpoint_clamped,
             rejected_in_a_row: self.rejected,
+            faults: Faults {
+                height_refused: gates.height_refused,
+                fix_refused: gates.fix_refused,
+                ..self.supervisor.faults
+            },
         }
     }
 
@@ -213,16 +226,20 @@ impl FlightController {
             Ok(plausible) => plausible,
             Err(error) => return Err(self.rejection(error)),
         };
-        let fix_use = match self.estimation.update(sample, plausible) {
-            Ok(fix_use) => fix_use,
+        let used = match self.estimation.update(sample, plausible) {
+            Ok(used) => used,
             Err(error) => return Err(self.rejection(error)),
         };
         let est = self.estimation.estimate();
         let dt = sample.dt_s;
         let k = self.loops.tilt_for_share(self.estimation.vertical_share());
+        let fresh = Freshness {
+            position_dt_s: used.fix_dt_s,
+            height_age_s: self.estimation.height_age_s(),
+        };
         match self
             .supervisor
-            .plan(&mut self.loops, setpoints, est, fix_use.dt_s, dt, k)
+            .plan(&mut self.loops, setpoints, est, fresh, dt, k)
         {
             Plan::Stop { latched } => self.enter_motors_off(latched),
             Plan::Fly {
@@ -248,8 +265,13 @@ impl FlightController {
             }
         }
         self.rejected = 0;
-        let fix_rejected = fix_use.rejected || (fix.is_some() && plausible.is_none());
-        Ok(self.output_with(fix_rejected, self.supervisor.clamps(setpoints)))
+        let fix_rejected = used.fix_rejected || (fix.is_some() && plausible.is_none());
+        let gates = Faults {
+            height_refused: used.height_refused,
+            fix_refused: used.fix_refused,
+            ..Faults::default()
+        };
+        Ok(self.output_with(fix_rejected, self.supervisor.clamps(setpoints), gates))
     }
 
     /// Counts a sample that never reached the controller (a NULL pointer or a caught panic at

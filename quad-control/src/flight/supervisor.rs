@@ -9,7 +9,8 @@ use num_traits::Float;
 
 use super::config::FlightConfig;
 use super::control::{FlightLoops, LoopOutput};
-use super::io::{Estimate, FlightError, FlightMode, SetPoints};
+use super::io::{Estimate, Faults, FlightError, FlightMode, SetPoints};
+use crate::Limit;
 use crate::local::LocalSetpoint;
 use crate::mixer::{ChannelCommand, ChannelLimits};
 use crate::util::clamp_ordered;
@@ -102,6 +103,28 @@ pub(super) struct Supervisor {
     failsafe_descent_s: f32,
     /// Motor speed of `spin_up_command`, rad/s.
     spin_up_speed_rad_s: f32,
+    height_timeout_s: f32,
+    fix_timeout_s: f32,
+    stale_hold_s: f32,
+    motor_fault_attitude_error_rad: f32,
+    motor_fault_s: f32,
+    motor_fault_cutoff_m: f32,
+    /// How long the attitude error and the mixer's limits have persisted together, s.
+    motor_fault_clock_s: f32,
+    /// A motor fault was detected (latched until the next take-off).
+    motor_fault: bool,
+    /// The stale-sensor and motor-fault flags of the last plan (the gates' are the
+    /// estimation's).
+    pub(super) faults: Faults,
+}
+
+/// The sensors' freshness, from the estimation stage, for [`Supervisor::plan`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Freshness {
+    /// The sample brought a fix the filter used: the time since the previous one, s.
+    pub(super) position_dt_s: Option<f32>,
+    /// Time since the last accepted height, s (infinite before the first).
+    pub(super) height_age_s: f32,
 }
 
 impl Supervisor {
@@ -125,7 +148,23 @@ impl Supervisor {
             failsafe_thrust_fraction: c.failsafe_thrust_fraction,
             failsafe_descent_s: c.failsafe_descent_s,
             spin_up_speed_rad_s,
+            height_timeout_s: c.height_timeout_s,
+            fix_timeout_s: c.fix_timeout_s,
+            stale_hold_s: c.stale_hold_s,
+            motor_fault_attitude_error_rad: c.motor_fault_attitude_error_rad,
+            motor_fault_s: c.motor_fault_s,
+            motor_fault_cutoff_m: c.motor_fault_cutoff_m,
+            motor_fault_clock_s: 0.0,
+            motor_fault: false,
+            faults: Faults::default(),
         })
+    }
+
+    /// No fault latched or reported (a reset).
+    pub(super) fn clear_faults(&mut self) {
+        self.motor_fault = false;
+        self.motor_fault_clock_s = 0.0;
+        self.faults = Faults::default();
     }
 
     /// `true` if these (checked) set points are clamped: a negative height (flown as 0, motors
@@ -173,11 +212,122 @@ impl Supervisor {
     }
 
     /// One accepted sample: the mode's transition and what the loops are to fly (checked
-    /// inputs; `k` the estimate's tilt factor, `position_dt_s` the time since the previous fix
-    /// when this sample brought one). [`Plan::Stop`]: the mode is now motors off. Starting a
-    /// take-off resets the loops; after they flew the plan, [`Supervisor::flown`] ends it.
+    /// inputs; `k` the estimate's tilt factor, `fresh` the sensors' freshness).
+    /// [`Plan::Stop`]: the mode is now motors off. Starting a take-off resets the loops; after
+    /// they flew the plan, [`Supervisor::flown`] ends it.
+    ///
+    /// In closed-loop flight (flying, landing) the faults come first (see [`Faults`]): a motor
+    /// fault lands giving up yaw (motors off below `motor_fault_cutoff_m`); a stale height
+    /// holds the hover thrust for `stale_hold_s`, then descends at `failsafe_thrust_fraction`
+    /// of it for `failsafe_descent_s`, then stops; a lost position (a fix seen, then none for
+    /// `fix_timeout_s + stale_hold_s` while a position set point is flown) lands. A descent
+    /// is a landing that positive set points do not interrupt.
     #[inline]
     pub(super) fn plan(
+        &mut self,
+        loops: &mut FlightLoops,
+        sp: &SetPoints,
+        est: &Estimate,
+        fresh: Freshness,
+        dt: f32,
+        k: f32,
+    ) -> Plan {
+        let wants_flight = sp.height_m > 0.0;
+        if let Mode::MotorsOff { latched } = self.mode {
+            if !wants_flight || latched {
+                let latched = latched && wants_flight;
+                self.mode = Mode::MotorsOff { latched };
+                self.faults = Faults {
+                    motor_fault: self.motor_fault,
+                    ..Faults::default()
+                };
+                return Plan::Stop { latched };
+            }
+            self.mode = Mode::TakeOff { ramp: 0.0 };
+            loops.reset();
+            self.motor_fault = false;
+            self.motor_fault_clock_s = 0.0;
+        }
+        if let Mode::Failsafe { .. } = self.mode {
+            // Valid data again: land under closed-loop control, whatever the set point.
+            self.mode = Mode::Landing {
+                height_ref_m: est.height_m,
+                latched: true,
+            };
+        }
+        // How long each sensor has been stale (negative: fresh); a position only with a
+        // position set point, and lost only once a fix was seen.
+        let closed_loop = matches!(self.mode, Mode::Flying { .. } | Mode::Landing { .. });
+        let height_over_s = fresh.height_age_s - self.height_timeout_s;
+        let fix_over_s = match sp.position_m {
+            Some(_) => est.fix_age_s - self.fix_timeout_s,
+            None => -1.0,
+        };
+        self.faults = Faults {
+            height_stale: closed_loop && height_over_s > 0.0,
+            position_stale: closed_loop && fix_over_s > 0.0,
+            motor_fault: self.motor_fault,
+            ..Faults::default()
+        };
+        let lost_fix = fix_over_s > self.stale_hold_s && est.fix_age_s.is_finite();
+        if closed_loop && (self.motor_fault || height_over_s > self.stale_hold_s || lost_fix) {
+            self.faults.descending = true;
+            if let Mode::Flying { height_ref_m } | Mode::Landing { height_ref_m, .. } = self.mode {
+                self.mode = Mode::Landing {
+                    height_ref_m,
+                    latched: true,
+                };
+            }
+            let ground = self.motor_fault && est.height_m < self.motor_fault_cutoff_m;
+            if ground || height_over_s > self.stale_hold_s + self.failsafe_descent_s {
+                self.mode = Mode::MotorsOff { latched: true };
+            }
+        }
+        let mut plan = self.mode_plan(loops, sp, est, fresh.position_dt_s, dt, k);
+        if let Plan::Stop { .. } = plan {
+            // Motors off: only the latched motor fault is left to report.
+            self.faults = Faults {
+                motor_fault: self.motor_fault,
+                ..Faults::default()
+            };
+        }
+        let degraded = closed_loop && (self.motor_fault || height_over_s > 0.0);
+        if let (
+            true,
+            Plan::Fly {
+                setpoints, thrust, ..
+            },
+        ) = (degraded, &mut plan)
+        {
+            if self.motor_fault {
+                // Yaw given up: no yaw error, so the mixer's authority goes to roll, pitch and
+                // thrust (it drops yaw first anyway).
+                setpoints.yaw_rad = est.yaw_rad;
+            }
+            if height_over_s > 0.0 {
+                let share = if height_over_s > self.stale_hold_s {
+                    self.failsafe_thrust_fraction.sqrt()
+                } else {
+                    1.0
+                };
+                let w = loops.hover_speed_rad_s() * share;
+                *thrust = Some(loops.thrust_channel_for_speed(w) * k);
+                // The height loop is held at the estimate (as in the take-off ramp), so that
+                // it takes over from zero error when the height comes back.
+                setpoints.height_m = est.height_m;
+                if let Mode::Flying { height_ref_m } | Mode::Landing { height_ref_m, .. } =
+                    &mut self.mode
+                {
+                    *height_ref_m = est.height_m;
+                }
+            }
+        }
+        plan
+    }
+
+    /// The plan of the mode as it is after the faults (see [`Supervisor::plan`]).
+    #[inline]
+    fn mode_plan(
         &mut self,
         loops: &mut FlightLoops,
         sp: &SetPoints,
@@ -187,22 +337,6 @@ impl Supervisor {
         k: f32,
     ) -> Plan {
         let wants_flight = sp.height_m > 0.0;
-        if let Mode::MotorsOff { latched } = self.mode {
-            if !wants_flight || latched {
-                let latched = latched && wants_flight;
-                self.mode = Mode::MotorsOff { latched };
-                return Plan::Stop { latched };
-            }
-            self.mode = Mode::TakeOff { ramp: 0.0 };
-            loops.reset();
-        }
-        if let Mode::Failsafe { .. } = self.mode {
-            // Valid data again: land under closed-loop control, whatever the set point.
-            self.mode = Mode::Landing {
-                height_ref_m: est.height_m,
-                latched: true,
-            };
-        }
         let target = clamp_ordered(sp.height_m, self.height_min_m, self.height_max_m);
         match self.mode {
             Mode::TakeOff { ramp } => {
@@ -263,7 +397,11 @@ impl Supervisor {
     }
 
     /// After the loops flew a [`Plan::Fly`] (`out`, with the `thrust` it gave): the end of the
-    /// take-off ramp hands the loops over to closed-loop flight without a jump.
+    /// take-off ramp hands the loops over to closed-loop flight without a jump, as does each
+    /// step of a held thrust in flight (a stale height), so that the height loop takes over
+    /// bumplessly when the height comes back. In closed-loop flight, the motor fault detector:
+    /// roll or pitch off its reference by more than `motor_fault_attitude_error_rad` while the
+    /// mixer limits roll, pitch or yaw, for longer than `motor_fault_s`.
     #[inline]
     pub(super) fn flown(
         &mut self,
@@ -273,14 +411,35 @@ impl Supervisor {
         est: &Estimate,
         dt: f32,
     ) -> Result<(), FlightError> {
-        if let (Mode::TakeOff { ramp }, Some(thrust)) = (self.mode, thrust)
-            && ramp >= 1.0
-        {
+        let closed_loop = matches!(self.mode, Mode::Flying { .. } | Mode::Landing { .. });
+        if closed_loop {
+            let r = &out.reference;
+            let error = (r.roll_rad - est.roll_rad)
+                .abs()
+                .max((r.pitch_rad - est.pitch_rad).abs());
+            let l = &out.mix.limits;
+            // The error first: in a healthy flight it is small, and the limits are not looked at.
+            if error > self.motor_fault_attitude_error_rad
+                && (l.roll != Limit::Free || l.pitch != Limit::Free || l.yaw != Limit::Free)
+            {
+                self.motor_fault_clock_s += dt;
+                self.motor_fault |= self.motor_fault_clock_s > self.motor_fault_s;
+            } else {
+                self.motor_fault_clock_s = 0.0;
+            }
+        }
+        let Some(thrust) = thrust else {
+            return Ok(());
+        };
+        let ramp_done = matches!(self.mode, Mode::TakeOff { ramp } if ramp >= 1.0);
+        if ramp_done || closed_loop {
             let channels = ChannelCommand {
                 thrust,
                 ..out.mix.achieved
             };
             loops.handover(&channels, &out.reference, est, dt)?;
+        }
+        if ramp_done {
             self.mode = Mode::Flying {
                 height_ref_m: est.height_m,
             };

@@ -19,6 +19,8 @@ int main(void) {
     FIELD(quad_config, nominal_dt_s);
     FIELD(quad_config, failsafe_after_rejected);
     FIELD(quad_config, fix_timeout_s);
+    FIELD(quad_config, height_reacquire_readings);
+    FIELD(quad_config, motor_fault_cutoff_m);
     SIZE(quad_sample);
     FIELD(quad_sample, ax_g);
     FIELD(quad_sample, h_cm);
@@ -48,6 +50,7 @@ int main(void) {
     FIELD(quad_output, rejected_in_row);
     FIELD(quad_output, estimate);
     FIELD(quad_output, reference);
+    FIELD(quad_output, faults);
     SIZE(quad_status);
     SIZE(quad_mode);
     return 0;

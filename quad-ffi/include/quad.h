@@ -426,7 +426,7 @@ typedef struct quad_config {
      */
     float motor_fault_attitude_error_rad;
     /**
-     * See `motor_fault_attitude_error_rad`; s, in (0, 10] (default 0.25).
+     * See `motor_fault_attitude_error_rad`; s, in (0, 10] (default 0.05).
      */
     float motor_fault_s;
     /**

@@ -169,7 +169,7 @@ pub struct QuadConfig {
     /// Motor fault: roll or pitch off its reference by more than this, rad, in (0, pi]
     /// (default 0.35 = 20 deg), with a mixer channel limited, for `motor_fault_s`.
     pub motor_fault_attitude_error_rad: f32,
-    /// See `motor_fault_attitude_error_rad`; s, in (0, 10] (default 0.25).
+    /// See `motor_fault_attitude_error_rad`; s, in (0, 10] (default 0.05).
     pub motor_fault_s: f32,
     /// After a motor fault (`QUAD_FAULT_MOTOR`) the controller lands giving up yaw and stops the
     /// motors below this height, m, in 0..`height_max_m` (default 1).

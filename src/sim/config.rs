@@ -174,6 +174,8 @@ pub struct SimConfig {
     pub record_rate_hz: f64,
     /// Divergence limits.
     pub limits: DivergenceLimits,
+    /// Faults injected in the realistic loop ([`super::Fault`]); none by default.
+    pub faults: Vec<super::Fault>,
 }
 
 impl Default for SimConfig {
@@ -190,6 +192,7 @@ impl Default for SimConfig {
             body_drag: None,
             record_rate_hz: 100.0,
             limits: DivergenceLimits::default(),
+            faults: Vec::new(),
         }
     }
 }

@@ -220,6 +220,7 @@ pub struct Simulator {
     samples: Vec<Sample>,
     outcome: Option<Divergence>,
     at_rest: bool,
+    faults: super::faults::FaultState,
 }
 
 impl Simulator {
@@ -354,6 +355,7 @@ impl Simulator {
             samples: Vec::with_capacity(record_capacity),
             outcome: None,
             at_rest,
+            faults: super::faults::FaultState::new(&c.faults, c.seed).map_err(setup("faults"))?,
         })
     }
 

@@ -10,6 +10,10 @@
 //!   true state fed back) or its [`FlightController`](crate::control::FlightController)
 //!   (realistic mode) at 200 Hz, the global loop at the camera rate, and a bank of every
 //!   quad-estimators filter side by side. [`Models`] holds every model and gain.
+//! - Fault injection ([`Fault`], [`FaultKind`] in [`SimConfig::faults`], issue 20): sonar
+//!   dropout, spikes and stuck value, gyro spikes and saturation, accelerometer clipping and
+//!   vibration, camera outliers, outages and latency jitter, lost navboard samples and bad
+//!   `dt`, a weak or lost motor, each over a window of scenario time, seeded.
 //! - [`Run`]: the recorded [`Sample`]s, CSV ([`Run::write_csv`]), the replay's flight log
 //!   ([`Run::to_flight_log`]), and how it ended ([`Outcome`]); a divergence stops the run with
 //!   a [`Divergence`] report.
@@ -36,6 +40,7 @@ mod config;
 mod divergence;
 mod engine;
 mod experiments;
+mod faults;
 mod metrics;
 mod monte_carlo;
 mod plot;
@@ -54,6 +59,7 @@ pub use experiments::{
     filters_roll_step, local_reference_following, local_step_metrics, mode_name,
     monte_carlo_flight, monte_carlo_flights, point_to_point, run_all, tracking_error,
 };
+pub use faults::{ACCEL_FULL_SCALE_G, Fault, FaultKind, FaultState, GYRO_FULL_SCALE_RAD_S};
 pub use metrics::{
     AngleErrorMetrics, MetricsError, StepMetrics, angle_error_metrics, circle_radial_error_pct,
     median_and_worst, no_worse_than_fraction, rms, rms_tracking_error, step_metrics,

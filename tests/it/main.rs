@@ -9,5 +9,6 @@ mod replay_browser;
 mod replay_csv;
 mod replay_gif;
 mod sim_claims;
+mod sim_faults;
 mod sim_loop;
 mod sim_monte_carlo;

@@ -171,7 +171,9 @@ pub struct FlightConfig {
     /// `motor_fault_s`. Default 0.35 rad (20 degrees): above the 12 degree tilt set point limit,
     /// so a healthy drone in flight does not reach it.
     pub motor_fault_attitude_error_rad: f32,
-    /// See `motor_fault_attitude_error_rad`; s, in `(0, 10]`. Default 0.25 s.
+    /// See `motor_fault_attitude_error_rad`; s, in `(0, 10]`. Default 0.05 s: the identified
+    /// AR.Drone tilts about 80 degrees within 0.2 s of losing a motor, so a longer wait sees the
+    /// flip rather than prevents it.
     pub motor_fault_s: f32,
     /// After a motor fault the controller lands giving up yaw, and stops the motors once the
     /// height estimate is below this, m, in `[0, height_max_m]` (at once if it already is).
@@ -189,7 +191,7 @@ impl FlightConfig {
     /// cut-off 0.3 m, failsafe after 40 rejected samples (0.2 s) with 90 % hover thrust for
     /// 3 s, fix timeout 0.5 s; innovation gates 0.3 m (height) and 0.2 m (fixes) with
     /// re-acquisition after 5 consistent refusals, height timeout 0.5 s, stale sensors held
-    /// 2 s before descending; a motor fault after 0.25 s of 20 degrees attitude error with a
+    /// 2 s before descending; a motor fault after 0.05 s of 20 degrees attitude error with a
     /// limited mixer, motors off after it below 1 m.
     ///
     /// # Example
@@ -233,7 +235,7 @@ impl FlightConfig {
             height_timeout_s: 0.5,
             stale_hold_s: 2.0,
             motor_fault_attitude_error_rad: 0.35,
-            motor_fault_s: 0.25,
+            motor_fault_s: 0.05,
             motor_fault_cutoff_m: 1.0,
         }
     }

@@ -145,17 +145,18 @@ impl Simulator {
             }
             Controller::Realistic(fc) => {
                 let s = &mut self.sensors;
-                let sample = ImuSample {
+                let mut sample = ImuSample {
                     gyro_rad_s: s.gyro,
                     accel_g: s.accel_g,
                     height_m: s.sonar_m.filter(|_| s.sonar_new),
                     dt_s: dt,
                 };
                 s.sonar_new = false;
-                let fix = s
+                let mut fix = s
                     .pending_fix
                     .take()
                     .map(|[x, y]| PositionFix { x_m: x, y_m: y });
+                let delivered = self.faults.sample(t, &mut sample, &mut fix);
                 let setpoints = SetPoints {
                     height_m: sp.height_m as f32,
                     roll_rad: sp.roll_rad as f32,
@@ -163,9 +164,17 @@ impl Simulator {
                     yaw_rad: sp.yaw_rad as f32,
                     position_m: sp.position_m.map(|p| p.map(|v| v as f32)),
                 };
-                let out = fc
-                    .step(&sample, &setpoints, fix.as_ref())
-                    .map_err(|r| ("FlightController", r.to_string()))?;
+                let stepped = if delivered {
+                    fc.step(&sample, &setpoints, fix.as_ref())
+                } else {
+                    Ok(fc.reject_sample())
+                };
+                let out = match stepped {
+                    Ok(out) => out,
+                    // A rejected sample is an injected fault's effect (the held command).
+                    Err(r) if self.faults.any() => r.output,
+                    Err(r) => return Err(("FlightController", r.to_string())),
+                };
                 let e = out.estimate;
                 self.estimate = e;
                 self.est_position = [f64::from(e.position.x_m), f64::from(e.position.y_m)];
@@ -178,7 +187,9 @@ impl Simulator {
                     self.setpoint.roll_rad = f64::from(out.reference.roll_rad);
                     self.setpoint.pitch_rad = f64::from(out.reference.pitch_rad);
                 }
-                self.input = Input::MotorSpeedRadS(out.motor_speed_rad_s.map(f64::from));
+                let mut w = out.motor_speed_rad_s.map(f64::from);
+                self.faults.motors(t, &mut w);
+                self.input = Input::MotorSpeedRadS(w);
             }
         }
         Ok(())

@@ -59,6 +59,10 @@ pub use experiments::{
     filters_roll_step, local_reference_following, local_step_metrics, mode_name,
     monte_carlo_flight, monte_carlo_flights, point_to_point, run_all, tracking_error,
 };
+pub use experiments::{
+    LostMotorEffect, SpikeEffect, camera_outliers_circle_pct, fault_flights, lost_motor,
+    sonar_dropout, sonar_spike, weak_motor,
+};
 pub use faults::{ACCEL_FULL_SCALE_G, Fault, FaultKind, FaultState, GYRO_FULL_SCALE_RAD_S};
 pub use metrics::{
     AngleErrorMetrics, MetricsError, StepMetrics, angle_error_metrics, circle_radial_error_pct,

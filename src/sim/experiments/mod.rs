@@ -10,6 +10,7 @@
 //! and its options (`run_all.rs`).
 
 mod family_defaults;
+mod faults;
 mod filters;
 mod global;
 mod local;
@@ -18,6 +19,10 @@ mod monte_carlo;
 mod run_all;
 
 pub use family_defaults::family_defaults_check;
+pub use faults::{
+    LostMotorEffect, SpikeEffect, camera_outliers_circle_pct, fault_flights, lost_motor,
+    sonar_dropout, sonar_spike, weak_motor,
+};
 pub use filters::{filters_at_rest, filters_roll_step};
 pub use global::{circle, point_to_point};
 pub use local::local_reference_following;

@@ -84,6 +84,8 @@ pub fn run_all(
     all.merge(circle(options.seed)?);
     progress("the family's shipped safety limits, for comparison");
     all.merge(family_defaults_check(options.seed)?);
+    progress("faults injected: sonar spike and dropout, camera outliers, weak and lost motor");
+    all.merge(super::fault_flights(options.seed)?);
     if options.monte_carlo_seeds > 0 {
         progress(&format!(
             "Monte Carlo: {} realistic hover and circle flights each",

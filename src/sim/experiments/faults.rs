@@ -1,0 +1,328 @@
+//! Issue 20's fault experiments: single faults injected in the realistic loop
+//! ([`crate::sim::SimConfig::faults`]) against the same flight without them (the same seed, so
+//! the same sensor noise), with the issue's claims as summary rows (experiment ids `fault_*`).
+
+use super::{ExperimentOutput, circle_metrics};
+use crate::control::MAX_HEIGHT_M;
+use crate::sim::engine::{Models, SimError, simulate_with};
+use crate::sim::faults::{Fault, FaultKind};
+use crate::sim::record::{Run, Sample};
+use crate::sim::scenario::{GlobalFilter, Scenario};
+use crate::sim::summary::{Claim, SummaryRow};
+use crate::sim::{Divergence, SimConfig};
+
+/// When the faults start in the 10 s hover, s of scenario time (the hover has settled).
+const FAULT_AT_S: f64 = 5.0;
+
+/// What one sonar spike at 6 m did ([`sonar_spike`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpikeEffect {
+    /// Largest change of the height estimate against the clean flight, m.
+    pub estimate_change_m: f64,
+    /// Distinct vertical speed estimates in the 0.55 s after the spike (it keeps updating).
+    pub speed_updates: usize,
+    /// The same change with the gate wide open (`height_gate_m = MAX_HEIGHT_M`), m: shows the
+    /// spike reached the controller.
+    pub ungated_change_m: f64,
+}
+
+/// What the loss of one motor did in hover at 1 m ([`lost_motor`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LostMotorEffect {
+    /// Time from the loss to all motors commanded off, s (`None`: never, within the run).
+    pub motors_off_after_s: Option<f64>,
+    /// Largest tilt (roll or pitch) up to the motors going off, degrees.
+    pub tilt_at_off_deg: f64,
+    /// A tilt beyond 90 degrees at a height above 1 m.
+    pub flip_above_1_m: bool,
+}
+
+fn fault(from_s: f64, duration_s: f64, kind: FaultKind) -> Fault {
+    Fault {
+        from_s,
+        duration_s,
+        kind,
+    }
+}
+
+/// The 10 s realistic hover at 1 m with `faults` (diverged runs are returned too).
+fn hover(seed: u64, faults: Vec<Fault>, models: &Models) -> Result<Run, SimError> {
+    let mut c = SimConfig::realistic(seed);
+    c.faults = faults;
+    simulate_with(&Scenario::hover(c, 10.0), models)
+}
+
+fn completed(run: Run) -> Result<Run, SimError> {
+    match &run.outcome {
+        crate::sim::Outcome::Completed => Ok(run),
+        crate::sim::Outcome::Diverged(d) => Err(SimError::Diverged {
+            scenario: run.scenario.name.clone(),
+            report: d.clone(),
+        }),
+    }
+}
+
+/// The largest `|f(faulty) - f(clean)|` from `from_s` to `to_s`, sample by sample.
+fn worst_difference(
+    faulty: &Run,
+    clean: &Run,
+    from_s: f64,
+    to_s: f64,
+    f: impl Fn(&Sample) -> f64,
+) -> f64 {
+    faulty
+        .samples
+        .iter()
+        .zip(&clean.samples)
+        .filter(|(s, _)| s.t_s >= from_s && s.t_s <= to_s)
+        .map(|(a, b)| (f(a) - f(b)).abs())
+        .fold(0.0, f64::max)
+}
+
+/// One sonar reading at the 6 m ceiling (a 40 ms window holds one) in the hover.
+///
+/// # Errors
+/// A run that could not be set up or diverged.
+pub fn sonar_spike(seed: u64) -> Result<SpikeEffect, SimError> {
+    let models = Models::experiments();
+    let spike = || {
+        vec![fault(
+            FAULT_AT_S,
+            0.04,
+            FaultKind::SonarSpike { height_m: 6.0 },
+        )]
+    };
+    let clean = completed(hover(seed, vec![], &models)?)?;
+    let spiked = completed(hover(seed, spike(), &models)?)?;
+    let (from, to) = (FAULT_AT_S - 0.1, FAULT_AT_S + 2.0);
+    let estimate_change_m = worst_difference(&spiked, &clean, from, to, |s| s.est_position_m[2]);
+    let mut speeds: Vec<f64> = spiked
+        .samples
+        .iter()
+        .filter(|s| s.t_s > FAULT_AT_S + 0.04 && s.t_s < FAULT_AT_S + 0.6)
+        .map(|s| s.est_velocity_m_s[2])
+        .collect();
+    speeds.dedup();
+    let mut open = models.clone();
+    open.flight.height_gate_m = MAX_HEIGHT_M;
+    let ungated = hover(seed, spike(), &open)?;
+    Ok(SpikeEffect {
+        estimate_change_m,
+        speed_updates: speeds.len(),
+        ungated_change_m: worst_difference(&ungated, &clean, from, FAULT_AT_S + 0.2, |s| {
+            s.est_position_m[2]
+        }),
+    })
+}
+
+/// A sonar dropout of `duration_s` in the hover: the largest change of the true height against
+/// the clean flight (m), and whether the height estimate stood still through the dropout (the
+/// dropout reached the controller).
+///
+/// # Errors
+/// A run that could not be set up or diverged.
+pub fn sonar_dropout(seed: u64, duration_s: f64) -> Result<(f64, bool), SimError> {
+    let models = Models::experiments();
+    let clean = completed(hover(seed, vec![], &models)?)?;
+    let dropped = completed(hover(
+        seed,
+        vec![fault(FAULT_AT_S, duration_s, FaultKind::SonarDropout)],
+        &models,
+    )?)?;
+    let cost = worst_difference(&dropped, &clean, FAULT_AT_S, FAULT_AT_S + 4.0, |s| {
+        s.position_m[2]
+    });
+    let (_, held) = dropped.series(FAULT_AT_S + 0.05, |s| s.est_position_m[2]);
+    let inside = ((duration_s - 0.1) * 100.0).max(1.0) as usize;
+    let frozen = held.iter().take(inside).all(|h| Some(h) == held.first());
+    Ok((cost, frozen))
+}
+
+/// The realistic 0.6 m circle (one lap) with camera outliers of `offset_m` at `probability` of
+/// the fixes: its RMS radial error, % of the radius.
+///
+/// # Errors
+/// A run that could not be set up or diverged.
+pub fn camera_outliers_circle_pct(
+    seed: u64,
+    offset_m: f64,
+    probability: f64,
+) -> Result<f64, SimError> {
+    let mut c = SimConfig::realistic(seed);
+    c.faults = vec![fault(
+        -1e3,
+        1e5,
+        FaultKind::CameraOutliers {
+            offset_m,
+            probability,
+        },
+    )];
+    let run = completed(simulate_with(
+        &Scenario::circle(c, GlobalFilter::LowPass, 0.0, 1.0),
+        &Models::experiments(),
+    )?)?;
+    Ok(circle_metrics(&run).map_or(f64::NAN, |(radial, _)| radial))
+}
+
+/// One motor at `thrust_fraction` of its thrust from 5 s in the hover at 1 m: the largest
+/// distance from the hover point (m) over the 5 s after, and the run's divergence if any.
+///
+/// # Errors
+/// A run that could not be set up.
+pub fn weak_motor(seed: u64, thrust_fraction: f64) -> Result<(f64, Option<Divergence>), SimError> {
+    let run = hover(
+        seed,
+        vec![fault(
+            FAULT_AT_S,
+            1e5,
+            FaultKind::MotorWeak {
+                motor: 1,
+                thrust_fraction,
+            },
+        )],
+        &Models::experiments(),
+    )?;
+    let start = run.samples.iter().find(|s| s.t_s >= FAULT_AT_S);
+    let worst = start.map_or(f64::NAN, |s0| {
+        run.samples
+            .iter()
+            .filter(|s| s.t_s >= FAULT_AT_S)
+            .map(|s| {
+                let d: f64 = (0..3)
+                    .map(|i| (s.position_m[i] - s0.position_m[i]).powi(2))
+                    .sum();
+                d.sqrt()
+            })
+            .fold(0.0, f64::max)
+    });
+    let diverged = match run.outcome {
+        crate::sim::Outcome::Diverged(d) => Some(d),
+        crate::sim::Outcome::Completed => None,
+    };
+    Ok((worst, diverged))
+}
+
+/// Total loss of motor 0 at 5 s in the hover at 1 m.
+///
+/// # Errors
+/// A run that could not be set up.
+pub fn lost_motor(seed: u64) -> Result<LostMotorEffect, SimError> {
+    let run = hover(
+        seed,
+        vec![fault(
+            FAULT_AT_S,
+            1e5,
+            FaultKind::MotorWeak {
+                motor: 0,
+                thrust_fraction: 0.0,
+            },
+        )],
+        &Models::experiments(),
+    )?;
+    let after: Vec<&Sample> = run.samples.iter().filter(|s| s.t_s >= FAULT_AT_S).collect();
+    let off = after
+        .iter()
+        .find(|s| s.rotor_rad_s.iter().all(|w| *w == 0.0))
+        .map(|s| s.t_s);
+    let tilt = |s: &Sample| s.euler_rad[0].abs().max(s.euler_rad[1].abs());
+    Ok(LostMotorEffect {
+        motors_off_after_s: off.map(|t| t - FAULT_AT_S),
+        tilt_at_off_deg: after
+            .iter()
+            .take_while(|s| off.is_none_or(|t| s.t_s <= t))
+            .map(|s| tilt(s).to_degrees())
+            .fold(0.0, f64::max),
+        flip_above_1_m: after
+            .iter()
+            .any(|s| tilt(s) > core::f64::consts::FRAC_PI_2 && s.position_m[2] > 1.0),
+    })
+}
+
+/// The fault experiments' summary rows (seed `seed`): the issue's claims where the model
+/// reaches them; the 30 % weak motor is reported without a claim (not handled: quad-control's
+/// README, "Faults").
+///
+/// # Errors
+/// A run that could not be set up or diverged where the claim needs it to complete.
+pub fn fault_flights(seed: u64) -> Result<ExperimentOutput, SimError> {
+    let mut out = ExperimentOutput::default();
+    let mode = "realistic, fault injected";
+    let row = |id: &str, metric: &str, value: f64, unit: &str| {
+        SummaryRow::new(id, mode, metric, value, unit)
+    };
+    let s = sonar_spike(seed)?;
+    out.rows.push(
+        row(
+            "fault_sonar_spike_6m",
+            "height_estimate_change",
+            s.estimate_change_m,
+            "m",
+        )
+        .with_claim(Claim::at_most(0.05)),
+    );
+    out.rows.push(
+        row(
+            "fault_sonar_spike_6m",
+            "vertical_speed_updates_0.55s",
+            s.speed_updates as f64,
+            "values",
+        )
+        .with_claim(Claim::at_least(10.0)),
+    );
+    out.rows.push(row(
+        "fault_sonar_spike_6m",
+        "height_estimate_change_without_gate",
+        s.ungated_change_m,
+        "m",
+    ));
+    let (cost, _) = sonar_dropout(seed, 1.0)?;
+    out.rows.push(
+        row("fault_sonar_dropout_1s", "height_cost", cost, "m").with_claim(Claim::at_most(0.05)),
+    );
+    let radial = camera_outliers_circle_pct(seed, 0.3, 0.01)?;
+    out.rows.push(
+        row(
+            "fault_camera_outliers_0.3m_1pct",
+            "circle_rms_radial_error",
+            radial,
+            "%",
+        )
+        .with_claim(Claim::at_most(10.0)),
+    );
+    let (worst, diverged) = weak_motor(seed, 0.7)?;
+    out.rows.push(row(
+        "fault_motor_weak_30pct",
+        "largest_position_error_5s",
+        worst,
+        "m",
+    ));
+    if let Some(d) = diverged {
+        out.notes.push(format!("fault_motor_weak_30pct: {d}"));
+    }
+    let lost = lost_motor(seed)?;
+    out.rows.push(
+        row(
+            "fault_motor_lost",
+            "motors_off_after",
+            lost.motors_off_after_s.unwrap_or(f64::NAN),
+            "s",
+        )
+        .with_claim(Claim::at_most(0.5)),
+    );
+    out.rows.push(row(
+        "fault_motor_lost",
+        "tilt_at_motors_off",
+        lost.tilt_at_off_deg,
+        "deg",
+    ));
+    out.rows.push(
+        row(
+            "fault_motor_lost",
+            "flip_above_1m",
+            f64::from(u8::from(lost.flip_above_1_m)),
+            "flips",
+        )
+        .with_claim(Claim::at_most(0.0)),
+    );
+    Ok(out)
+}

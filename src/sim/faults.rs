@@ -67,8 +67,8 @@ pub enum FaultKind {
     },
     /// The camera gives no fix.
     CameraOutage,
-    /// Each fix is held back by a random delay up to `max_s` (seeded, uniform), in whole
-    /// controller samples: latency jitter.
+    /// Each fix is held back by a random delay up to `max_s` (seeded, uniform; in whole
+    /// controller samples, and never overtaking the fix before it): latency jitter.
     CameraJitter {
         /// Longest extra delay, s, in `[0, 1]`.
         max_s: f64,
@@ -158,8 +158,9 @@ pub struct FaultState {
     rng: Uniform,
     /// The last height the sonar gave outside a stuck window.
     last_height_m: Option<f32>,
-    /// A fix held back by latency jitter, and the scenario time it is released.
-    delayed_fix: Option<(f64, PositionFix)>,
+    /// Fixes held back by latency jitter, each with the scenario time it is released, in the
+    /// order they came.
+    delayed_fixes: std::collections::VecDeque<(f64, PositionFix)>,
 }
 
 impl FaultState {
@@ -175,7 +176,7 @@ impl FaultState {
             faults: faults.to_vec(),
             rng: Uniform(seed ^ 0x0fa0_17ed),
             last_height_m: None,
-            delayed_fix: None,
+            delayed_fixes: std::collections::VecDeque::new(),
         })
     }
 
@@ -236,8 +237,10 @@ impl FaultState {
                 FaultKind::CameraOutage => *fix = None,
                 FaultKind::CameraJitter { max_s } => {
                     if let Some(p) = fix.take() {
-                        let release = t_s + max_s * self.rng.next();
-                        self.delayed_fix = Some((release, p));
+                        // Never before the fix ahead of it: the camera's order is kept.
+                        let ahead = self.delayed_fixes.back().map_or(t_s, |&(r, _)| r);
+                        let release = (t_s + max_s * self.rng.next()).max(ahead);
+                        self.delayed_fixes.push_back((release, p));
                     }
                 }
                 FaultKind::NavboardLost => delivered = false,
@@ -245,12 +248,16 @@ impl FaultState {
                 FaultKind::MotorWeak { .. } => {}
             }
         }
-        if let Some((release, p)) = self.delayed_fix
+        // One held-back fix per sample, the oldest due (a sample carries at most one fix; one
+        // that came with it waits behind them).
+        if let Some(&(release, p)) = self.delayed_fixes.front()
             && release <= t_s
-            && fix.is_none()
         {
+            if let Some(now) = fix.take() {
+                self.delayed_fixes.push_back((t_s, now));
+            }
             *fix = Some(p);
-            self.delayed_fix = None;
+            self.delayed_fixes.pop_front();
         }
         if stuck {
             if s.height_m.is_some() {

@@ -13,7 +13,8 @@
 //! - Fault injection ([`Fault`], [`FaultKind`] in [`SimConfig::faults`], issue 20): sonar
 //!   dropout, spikes and stuck value, gyro spikes and saturation, accelerometer clipping and
 //!   vibration, camera outliers, outages and latency jitter, lost navboard samples and bad
-//!   `dt`, a weak or lost motor, each over a window of scenario time, seeded.
+//!   `dt`, a weak or lost motor, each over a window of scenario time, seeded; the fault
+//!   experiments ([`fault_flights`], [`fault_monte_carlo`]) give the summary's `fault_*` rows.
 //! - [`Run`]: the recorded [`Sample`]s, CSV ([`Run::write_csv`]), the replay's flight log
 //!   ([`Run::to_flight_log`]), and how it ended ([`Outcome`]); a divergence stops the run with
 //!   a [`Divergence`] report.
@@ -60,8 +61,8 @@ pub use experiments::{
     monte_carlo_flight, monte_carlo_flights, point_to_point, run_all, tracking_error,
 };
 pub use experiments::{
-    LostMotorEffect, SpikeEffect, camera_outliers_circle_pct, fault_flights, lost_motor,
-    sonar_dropout, sonar_spike, weak_motor,
+    LostMotorEffect, SpikeEffect, camera_outliers_circle_pct, fault_flights, fault_monte_carlo,
+    fault_monte_carlo_rows, lost_motor, random_fault, sonar_dropout, sonar_spike, weak_motor,
 };
 pub use faults::{ACCEL_FULL_SCALE_G, Fault, FaultKind, FaultState, GYRO_FULL_SCALE_RAD_S};
 pub use metrics::{

@@ -58,3 +58,23 @@ fn a_lost_motor_in_hover_stops_the_motors_without_a_flip_above_1_m() {
     assert!(off < 0.5, "{off}");
     assert!(!lost.flip_above_1_m);
 }
+
+/// Random faults of the catalogue (sensors and navboard) in 40 realistic hover and 40 circle
+/// flights: none diverges, and in the median flight the position error is back within twice
+/// its fault-free value 3 s after the fault. Not every flight is: a burst of lost navboard
+/// samples (or of samples reporting a wrong `dt`) corrupts the gyro's integral, and the
+/// high-pass attitude estimate carries that offset for about its 2 s time constant (hover seed
+/// 5006: 20 samples lost, 2.1 times the fault-free error after 3 s). The summary's
+/// `fault_monte_carlo_*` rows run 1000 seeds and claim the worst flight too (which fails in
+/// hover).
+#[test]
+fn random_faults_do_not_diverge_and_the_position_error_recovers_within_3_s() {
+    let seeds: Vec<u64> = (0..40).map(|k| 5000 + k).collect();
+    let (hover, circle) = quad_sim::sim::fault_monte_carlo(&seeds);
+    for (name, mc) in [("hover", &hover), ("circle", &circle)] {
+        eprintln!("{name}: {:?} diverged {:?}", mc.stats, mc.diverged);
+        assert!(mc.diverged.is_empty(), "{name}: {:?}", mc.diverged);
+        let median = mc.stats["recovery_ratio"].median;
+        assert!(median <= 2.0, "{name}: median recovery ratio {median}");
+    }
+}

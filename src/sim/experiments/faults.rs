@@ -2,10 +2,12 @@
 //! ([`crate::sim::SimConfig::faults`]) against the same flight without them (the same seed, so
 //! the same sensor noise), with the claims as summary rows (experiment ids `fault_*`).
 
+use super::monte_carlo::monte_carlo_rows;
 use super::{ExperimentOutput, circle_metrics};
 use crate::control::MAX_HEIGHT_M;
 use crate::sim::engine::{Models, SimError, simulate_with};
 use crate::sim::faults::{Fault, FaultKind};
+use crate::sim::monte_carlo::{MonteCarlo, monte_carlo};
 use crate::sim::record::{Run, Sample};
 use crate::sim::scenario::{GlobalFilter, Scenario};
 use crate::sim::summary::{Claim, SummaryRow};
@@ -325,4 +327,145 @@ pub fn fault_flights(seed: u64) -> Result<ExperimentOutput, SimError> {
         .with_claim(Claim::at_most(0.0)),
     );
     Ok(out)
+}
+
+/// The random fault of Monte Carlo seed `seed`: a kind of the catalogue drawn uniformly (the
+/// sensor and navboard faults: the motor faults are the single experiments above), at a
+/// random time in `[from_s, to_s)`, with the magnitudes.
+pub fn random_fault(seed: u64, from_s: f64, to_s: f64) -> Fault {
+    // SplitMix64 on the seed: independent of the sensors' noise streams.
+    let mut z = seed ^ 0x5eed_fa17;
+    let mut next = move || {
+        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut x = z;
+        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((x ^ (x >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let at = from_s + (to_s - from_s) * next();
+    let sign = if next() < 0.5 { -1.0 } else { 1.0 };
+    let (duration_s, kind) = match (next() * 12.0) as u32 {
+        0 => (1.0, FaultKind::SonarDropout),
+        1 => (0.04, FaultKind::SonarSpike { height_m: 6.0 }),
+        2 => (0.04, FaultKind::SonarSpike { height_m: 0.26 }),
+        3 => (1.0, FaultKind::SonarStuck),
+        4 => (
+            0.005,
+            FaultKind::GyroSpike {
+                rate_rad_s: [5.0 * sign, 0.0, 0.0],
+            },
+        ),
+        5 => (2.0, FaultKind::GyroSaturation),
+        6 => (2.0, FaultKind::AccelClip),
+        7 => (2.0, FaultKind::AccelVibration { std_g: 0.2 }),
+        8 => (
+            3.0,
+            FaultKind::CameraOutliers {
+                offset_m: 0.3,
+                probability: 0.05,
+            },
+        ),
+        9 => (1.0, FaultKind::CameraOutage),
+        10 => (3.0, FaultKind::CameraJitter { max_s: 0.1 }),
+        // Lost samples in a burst shorter than the failsafe's 40, or dt of 0 or 50 ms.
+        _ => {
+            if next() < 0.5 {
+                (0.1, FaultKind::NavboardLost)
+            } else {
+                let dt_s = if next() < 0.5 { 0.0 } else { 0.05 };
+                (0.05, FaultKind::NavboardDt { dt_s })
+            }
+        }
+    };
+    fault(at, duration_s, kind)
+}
+
+/// The RMS of the horizontal position error (true against reference) from `from_s` on, m.
+fn rms_position_error(run: &Run, from_s: f64) -> f64 {
+    let e: Vec<f64> = run
+        .samples
+        .iter()
+        .filter(|s| s.t_s >= from_s)
+        .map(|s| {
+            (s.position_m[0] - s.ref_position_m[0]).hypot(s.position_m[1] - s.ref_position_m[1])
+        })
+        .collect();
+    crate::sim::rms(&e).unwrap_or(f64::NAN)
+}
+
+/// One Monte Carlo flight with a random fault (`circle`: one lap of the 0.6 m circle, the fault
+/// in 6..12 s; else a 15 s hover, the fault in 3..6 s): the RMS position error from 3 s after
+/// the fault's end to the end of the flight (at least 3 s), over the fault-free value: the same
+/// flight's without the fault over its metrics window (`recovery_ratio`; the claim: at most
+/// 2).
+fn fault_flight(seed: u64, circle: bool) -> Result<Vec<(&'static str, f64, bool)>, Divergence> {
+    let make = |faults: Vec<Fault>| {
+        let mut c = SimConfig::realistic(seed);
+        c.record_rate_hz = 50.0;
+        c.faults = faults;
+        if circle {
+            Scenario::circle(c, GlobalFilter::LowPass, 0.0, 1.0)
+        } else {
+            Scenario::hover(c, 15.0)
+        }
+    };
+    let (from, to) = if circle { (6.0, 12.0) } else { (3.0, 6.0) };
+    let f = random_fault(seed, from, to);
+    let recovered_from = f.from_s + f.duration_s + 3.0;
+    let models = Models::experiments();
+    let run = |faults| -> Result<Run, Divergence> {
+        let run = simulate_with(&make(faults), &models).map_err(|e| match e {
+            SimError::Diverged { report, .. } => report,
+            other => Divergence {
+                time_s: 0.0,
+                state: "setup",
+                value: f64::NAN,
+                limit: f64::NAN,
+                reason: crate::sim::DivergenceReason::StepRefused,
+                detail: other.to_string(),
+            },
+        })?;
+        match run.outcome {
+            crate::sim::Outcome::Completed => Ok(run),
+            crate::sim::Outcome::Diverged(d) => Err(d),
+        }
+    };
+    let clean = run(vec![])?;
+    let faulty = run(vec![f])?;
+    let fault_free = rms_position_error(&clean, clean.scenario.metrics.from_s);
+    let ratio = rms_position_error(&faulty, recovered_from) / fault_free;
+    Ok(vec![("recovery_ratio", ratio, true)])
+}
+
+/// The Monte Carlo of random faults over `seeds` (hover and circle), on all cores.
+pub fn fault_monte_carlo(seeds: &[u64]) -> (MonteCarlo, MonteCarlo) {
+    (
+        monte_carlo(seeds, 0, |s| fault_flight(s, false)),
+        monte_carlo(seeds, 0, |s| fault_flight(s, true)),
+    )
+}
+
+/// The summary rows of [`fault_monte_carlo`]: runs, divergences (claim 0), the recovery ratio's
+/// median, 99th percentile and worst (claim: the worst at most 2); each divergence, with its
+/// fault's kind, goes to `progress`.
+pub fn fault_monte_carlo_rows(seeds: &[u64], mut progress: impl FnMut(&str)) -> Vec<SummaryRow> {
+    let (hover, circle) = fault_monte_carlo(seeds);
+    for (seed, d) in hover.diverged.iter().chain(&circle.diverged) {
+        let f = random_fault(*seed, 0.0, 1.0);
+        progress(&format!("  seed {seed} ({:?}): {d}", f.kind));
+    }
+    let mut rows = Vec::new();
+    for (name, mc) in [
+        ("fault_monte_carlo_hover", &hover),
+        ("fault_monte_carlo_circle", &circle),
+    ] {
+        for row in monte_carlo_rows(name, mc) {
+            rows.push(if row.metric == "recovery_ratio_worst" {
+                row.with_claim(Claim::at_most(2.0))
+            } else {
+                row
+            });
+        }
+    }
+    rows
 }

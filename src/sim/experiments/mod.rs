@@ -20,8 +20,8 @@ mod run_all;
 
 pub use family_defaults::family_defaults_check;
 pub use faults::{
-    LostMotorEffect, SpikeEffect, camera_outliers_circle_pct, fault_flights, lost_motor,
-    sonar_dropout, sonar_spike, weak_motor,
+    LostMotorEffect, SpikeEffect, camera_outliers_circle_pct, fault_flights, fault_monte_carlo,
+    fault_monte_carlo_rows, lost_motor, random_fault, sonar_dropout, sonar_spike, weak_motor,
 };
 pub use filters::{filters_at_rest, filters_roll_step};
 pub use global::{circle, point_to_point};

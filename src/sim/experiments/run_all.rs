@@ -100,6 +100,12 @@ pub fn run_all(
         for (seed, d) in hover.diverged.iter().chain(&circle.diverged) {
             progress(&format!("  seed {seed}: {d}"));
         }
+        progress(&format!(
+            "Monte Carlo: {} realistic hover and circle flights each with a random fault",
+            options.monte_carlo_seeds
+        ));
+        all.rows
+            .extend(super::fault_monte_carlo_rows(&seeds, &mut progress));
     }
     for note in &all.notes {
         progress(&format!("  diverged: {note}"));

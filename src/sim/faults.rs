@@ -128,12 +128,14 @@ impl Fault {
     }
 }
 
-/// SplitMix64: the uniform draws of the random faults (seeded from the run's seed).
+/// SplitMix64: the uniform draws of the random faults (seeded from the run's seed) and of the
+/// fault experiments' random catalogue.
 #[derive(Debug, Clone)]
-struct Uniform(u64);
+pub(crate) struct Uniform(pub(crate) u64);
 
 impl Uniform {
-    fn next(&mut self) -> f64 {
+    /// A uniform draw in `[0, 1)`.
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);

@@ -166,24 +166,26 @@ pub fn camera_outliers_circle_pct(
     Ok(circle_metrics(&run).map_or(f64::NAN, |(radial, _)| radial))
 }
 
+/// The hover with `motor` at `thrust_fraction` of its thrust from 5 s on.
+fn motor_fault_hover(seed: u64, motor: usize, thrust_fraction: f64) -> Result<Run, SimError> {
+    let kind = FaultKind::MotorWeak {
+        motor,
+        thrust_fraction,
+    };
+    hover(
+        seed,
+        vec![fault(FAULT_AT_S, 1e5, kind)],
+        &Models::experiments(),
+    )
+}
+
 /// One motor at `thrust_fraction` of its thrust from 5 s in the hover at 1 m: the largest
 /// distance from the hover point (m) over the 5 s after, and the run's divergence if any.
 ///
 /// # Errors
 /// A run that could not be set up.
 pub fn weak_motor(seed: u64, thrust_fraction: f64) -> Result<(f64, Option<Divergence>), SimError> {
-    let run = hover(
-        seed,
-        vec![fault(
-            FAULT_AT_S,
-            1e5,
-            FaultKind::MotorWeak {
-                motor: 1,
-                thrust_fraction,
-            },
-        )],
-        &Models::experiments(),
-    )?;
+    let run = motor_fault_hover(seed, 1, thrust_fraction)?;
     let start = run.samples.iter().find(|s| s.t_s >= FAULT_AT_S);
     let worst = start.map_or(f64::NAN, |s0| {
         run.samples
@@ -209,18 +211,7 @@ pub fn weak_motor(seed: u64, thrust_fraction: f64) -> Result<(f64, Option<Diverg
 /// # Errors
 /// A run that could not be set up.
 pub fn lost_motor(seed: u64) -> Result<LostMotorEffect, SimError> {
-    let run = hover(
-        seed,
-        vec![fault(
-            FAULT_AT_S,
-            1e5,
-            FaultKind::MotorWeak {
-                motor: 0,
-                thrust_fraction: 0.0,
-            },
-        )],
-        &Models::experiments(),
-    )?;
+    let run = motor_fault_hover(seed, 0, 0.0)?;
     let after: Vec<&Sample> = run.samples.iter().filter(|s| s.t_s >= FAULT_AT_S).collect();
     let off = after
         .iter()
@@ -248,84 +239,87 @@ pub fn lost_motor(seed: u64) -> Result<LostMotorEffect, SimError> {
 /// A run that could not be set up or diverged where the claim needs it to complete.
 pub fn fault_flights(seed: u64) -> Result<ExperimentOutput, SimError> {
     let mut out = ExperimentOutput::default();
-    let mode = "realistic, fault injected";
-    let row = |id: &str, metric: &str, value: f64, unit: &str| {
-        SummaryRow::new(id, mode, metric, value, unit)
-    };
-    let s = sonar_spike(seed)?;
-    out.rows.push(
-        row(
+    let spike = sonar_spike(seed)?;
+    let (dropout_cost, _) = sonar_dropout(seed, 1.0)?;
+    let radial = camera_outliers_circle_pct(seed, 0.3, 0.01)?;
+    let (weak_worst, weak_diverged) = weak_motor(seed, 0.7)?;
+    if let Some(d) = weak_diverged {
+        out.notes.push(format!("fault_motor_weak_30pct: {d}"));
+    }
+    let lost = lost_motor(seed)?;
+    let flip = f64::from(u8::from(lost.flip_above_1_m));
+    let rows: [(&str, &str, f64, &str, Option<Claim>); 9] = [
+        (
             "fault_sonar_spike_6m",
             "height_estimate_change",
-            s.estimate_change_m,
+            spike.estimate_change_m,
             "m",
-        )
-        .with_claim(Claim::at_most(0.05)),
-    );
-    out.rows.push(
-        row(
+            Some(Claim::at_most(0.05)),
+        ),
+        (
             "fault_sonar_spike_6m",
             "vertical_speed_updates_0.55s",
-            s.speed_updates as f64,
+            spike.speed_updates as f64,
             "values",
-        )
-        .with_claim(Claim::at_least(10.0)),
-    );
-    out.rows.push(row(
-        "fault_sonar_spike_6m",
-        "height_estimate_change_without_gate",
-        s.ungated_change_m,
-        "m",
-    ));
-    let (cost, _) = sonar_dropout(seed, 1.0)?;
-    out.rows.push(
-        row("fault_sonar_dropout_1s", "height_cost", cost, "m").with_claim(Claim::at_most(0.05)),
-    );
-    let radial = camera_outliers_circle_pct(seed, 0.3, 0.01)?;
-    out.rows.push(
-        row(
+            Some(Claim::at_least(10.0)),
+        ),
+        (
+            "fault_sonar_spike_6m",
+            "height_estimate_change_without_gate",
+            spike.ungated_change_m,
+            "m",
+            None,
+        ),
+        (
+            "fault_sonar_dropout_1s",
+            "height_cost",
+            dropout_cost,
+            "m",
+            Some(Claim::at_most(0.05)),
+        ),
+        (
             "fault_camera_outliers_0.3m_1pct",
             "circle_rms_radial_error",
             radial,
             "%",
-        )
-        .with_claim(Claim::at_most(10.0)),
-    );
-    let (worst, diverged) = weak_motor(seed, 0.7)?;
-    out.rows.push(row(
-        "fault_motor_weak_30pct",
-        "largest_position_error_5s",
-        worst,
-        "m",
-    ));
-    if let Some(d) = diverged {
-        out.notes.push(format!("fault_motor_weak_30pct: {d}"));
-    }
-    let lost = lost_motor(seed)?;
-    out.rows.push(
-        row(
+            Some(Claim::at_most(10.0)),
+        ),
+        (
+            "fault_motor_weak_30pct",
+            "largest_position_error_5s",
+            weak_worst,
+            "m",
+            None,
+        ),
+        (
             "fault_motor_lost",
             "motors_off_after",
             lost.motors_off_after_s.unwrap_or(f64::NAN),
             "s",
-        )
-        .with_claim(Claim::at_most(0.5)),
-    );
-    out.rows.push(row(
-        "fault_motor_lost",
-        "tilt_at_motors_off",
-        lost.tilt_at_off_deg,
-        "deg",
-    ));
-    out.rows.push(
-        row(
+            Some(Claim::at_most(0.5)),
+        ),
+        (
+            "fault_motor_lost",
+            "tilt_at_motors_off",
+            lost.tilt_at_off_deg,
+            "deg",
+            None,
+        ),
+        (
             "fault_motor_lost",
             "flip_above_1m",
-            f64::from(u8::from(lost.flip_above_1_m)),
+            flip,
             "flips",
-        )
-        .with_claim(Claim::at_most(0.0)),
-    );
+            Some(Claim::at_most(0.0)),
+        ),
+    ];
+    for (id, metric, value, unit, claim) in rows {
+        let row = SummaryRow::new(id, "realistic, fault injected", metric, value, unit);
+        out.rows.push(match claim {
+            Some(c) => row.with_claim(c),
+            None => row,
+        });
+    }
     Ok(out)
 }
 
@@ -333,15 +327,9 @@ pub fn fault_flights(seed: u64) -> Result<ExperimentOutput, SimError> {
 /// sensor and navboard faults: the motor faults are the single experiments above), at a
 /// random time in `[from_s, to_s)`, with the magnitudes.
 pub fn random_fault(seed: u64, from_s: f64, to_s: f64) -> Fault {
-    // SplitMix64 on the seed: independent of the sensors' noise streams.
-    let mut z = seed ^ 0x5eed_fa17;
-    let mut next = move || {
-        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut x = z;
-        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((x ^ (x >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    // Its own stream of the seed: independent of the sensors' noise.
+    let mut u = crate::sim::faults::Uniform(seed ^ 0x5eed_fa17);
+    let mut next = move || u.next();
     let at = from_s + (to_s - from_s) * next();
     let sign = if next() < 0.5 { -1.0 } else { 1.0 };
     let (duration_s, kind) = match (next() * 12.0) as u32 {

@@ -132,7 +132,7 @@ impl Estimation {
     /// refused and the prediction enters the window in its place, so that the window keeps its
     /// one-period spacing and the vertical speed keeps updating; `height_reacquire` refused
     /// readings in a row, each within the gate of the one before, restart the window on the
-    /// last (vertical speed 0). The gate stays closed however long the height has been stale
+    /// last (vertical speed 0 until the next reading). The gate stays closed however long the height has been stale
     /// (unlike the fixes'): a spike after a dropout is refused too, and a real change of height
     /// during it is re-acquired like any step.
     fn gate_height(&self, h: f32, since_s: f32) -> Result<HeightUpdate, FlightError> {
@@ -157,7 +157,9 @@ impl Estimation {
             1
         };
         if refused_run >= self.height_reacquire {
-            window.reset_to(h, 0.0).map_err(est)?;
+            // The window restarts on the reading (the vertical speed 0 until the next one).
+            window.reset();
+            window.update(h).map_err(est)?;
             return Ok(HeightUpdate {
                 window,
                 height_m: h,

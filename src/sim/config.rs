@@ -207,6 +207,8 @@ pub struct SimConfig {
     pub position_control: PositionControl,
     /// Divergence limits.
     pub limits: DivergenceLimits,
+    /// Faults injected in the realistic loop ([`super::Fault`]); none by default.
+    pub faults: Vec<super::Fault>,
 }
 
 impl Default for SimConfig {
@@ -227,6 +229,7 @@ impl Default for SimConfig {
             filter_bank: true,
             position_control: PositionControl::Cascaded,
             limits: DivergenceLimits::default(),
+            faults: Vec::new(),
         }
     }
 }

@@ -10,6 +10,11 @@
 //!   true state fed back) or its [`FlightController`](crate::control::FlightController)
 //!   (realistic mode) at 200 Hz, the global loop at the camera rate, and a bank of every
 //!   quad-estimators filter side by side. [`Models`] holds every model and gain.
+//! - Fault injection ([`Fault`], [`FaultKind`] in [`SimConfig::faults`], issue 20): sonar
+//!   dropout, spikes and stuck value, gyro spikes and saturation, accelerometer clipping and
+//!   vibration, camera outliers, outages and latency jitter, lost navboard samples and bad
+//!   `dt`, a weak or lost motor, each over a window of scenario time, seeded; the fault
+//!   experiments ([`fault_flights`], [`fault_monte_carlo`]) give the summary's `fault_*` rows.
 //! - [`Run`]: the recorded [`Sample`]s, CSV ([`Run::write_csv`]), the replay's flight log
 //!   ([`Run::to_flight_log`]), and how it ended ([`Outcome`]); a divergence stops the run with
 //!   a [`Divergence`] report.
@@ -37,6 +42,7 @@ mod config;
 mod divergence;
 mod engine;
 mod experiments;
+mod faults;
 mod metrics;
 mod monte_carlo;
 mod plot;
@@ -60,6 +66,11 @@ pub use experiments::{
     local_step_metrics, mode_name, model_estimators, monte_carlo_flight, monte_carlo_flights,
     point_to_point, run_all, tracking_error, trajectory_tracking,
 };
+pub use experiments::{
+    LostMotorEffect, SpikeEffect, camera_outliers_circle_pct, fault_flights, fault_monte_carlo,
+    fault_monte_carlo_rows, lost_motor, random_fault, sonar_dropout, sonar_spike, weak_motor,
+};
+pub use faults::{ACCEL_FULL_SCALE_G, Fault, FaultKind, FaultState, GYRO_FULL_SCALE_RAD_S};
 pub use metrics::{
     AngleErrorMetrics, MetricsError, StepMetrics, angle_error_metrics, circle_radial_error_pct,
     median_and_worst, no_worse_than_fraction, rms, rms_tracking_error, step_metrics,

@@ -13,6 +13,7 @@ mod replay_csv;
 mod replay_gif;
 mod sim_claims;
 mod sim_drag;
+mod sim_faults;
 mod sim_loop;
 mod sim_model_estimators;
 mod sim_monte_carlo;

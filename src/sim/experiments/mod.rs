@@ -12,6 +12,7 @@
 
 mod drag;
 mod family_defaults;
+mod faults;
 mod filters;
 mod global;
 mod local;
@@ -23,6 +24,10 @@ mod trajectories;
 
 pub use drag::{drag_attitude_deficit, drag_point_to_point};
 pub use family_defaults::family_defaults_check;
+pub use faults::{
+    LostMotorEffect, SpikeEffect, camera_outliers_circle_pct, fault_flights, fault_monte_carlo,
+    fault_monte_carlo_rows, lost_motor, random_fault, sonar_dropout, sonar_spike, weak_motor,
+};
 pub use filters::{filters_at_rest, filters_roll_step};
 pub use global::{circle, point_to_point};
 pub use local::local_reference_following;

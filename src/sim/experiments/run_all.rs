@@ -94,6 +94,8 @@ pub fn run_all(
     all.merge(model_estimators(100, options.seed)?);
     progress("the family's shipped safety limits, for comparison");
     all.merge(family_defaults_check(options.seed)?);
+    progress("faults injected: sonar spike and dropout, camera outliers, weak and lost motor");
+    all.merge(super::fault_flights(options.seed)?);
     if options.monte_carlo_seeds > 0 {
         progress(&format!(
             "Monte Carlo: {} realistic hover and circle flights each",
@@ -108,6 +110,12 @@ pub fn run_all(
         for (seed, d) in hover.diverged.iter().chain(&circle.diverged) {
             progress(&format!("  seed {seed}: {d}"));
         }
+        progress(&format!(
+            "Monte Carlo: {} realistic hover and circle flights each with a random fault",
+            options.monte_carlo_seeds
+        ));
+        all.rows
+            .extend(super::fault_monte_carlo_rows(&seeds, &mut progress));
     }
     for note in &all.notes {
         progress(&format!("  diverged: {note}"));

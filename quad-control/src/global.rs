@@ -79,7 +79,8 @@ impl GlobalConfig {
         let zeta = 0.8f32;
         let max_tilt_rad = 12.0f32.to_radians();
         let gravity_m_s2 = 9.81;
-        let a_max = gravity_m_s2 * max_tilt_rad.tan();
+        let (sin_tilt, cos_tilt) = max_tilt_rad.sin_cos();
+        let a_max = gravity_m_s2 * (sin_tilt / cos_tilt);
         let pid = PidConfig {
             kp: wn * wn,
             ki: 0.05 * wn * wn * wn,
@@ -353,11 +354,15 @@ impl GlobalController {
         let a_l = -s * ax + c * ay;
         let lim = self.max_tilt_rad;
         let pitch = clamp_ordered((a_f / g).atan(), -lim, lim);
-        let roll = clamp_ordered((-(a_l * pitch.cos()) / g).atan(), -lim, lim);
+        // Sines and cosines once each (tan as their ratio): the firmware links one sin/cos
+        // routine instead of three.
+        let (sin_pitch, cos_pitch) = pitch.sin_cos();
+        let roll = clamp_ordered((-(a_l * cos_pitch) / g).atan(), -lim, lim);
+        let (sin_roll, cos_roll) = roll.sin_cos();
 
         // What the clamped references give, back in the earth frame, for anti-windup.
-        let a_f_ach = g * pitch.tan();
-        let a_l_ach = -g * roll.tan() / pitch.cos();
+        let a_f_ach = g * (sin_pitch / cos_pitch);
+        let a_l_ach = -g * (sin_roll / cos_roll) / cos_pitch;
         px.report_achieved(c * a_f_ach - s * a_l_ach);
         py.report_achieved(s * a_f_ach + c * a_l_ach);
         self.x = px;

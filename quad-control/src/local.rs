@@ -310,7 +310,7 @@ impl LocalController {
     /// [`crate::tilt_compensation_thrust`] or [`crate::tilt_compensation_speed`] (by the
     /// mixing), with the floor `cos(tilt_limit_rad)` computed once in `new`.
     fn tilt(&self, est: &Estimate) -> f32 {
-        self.tilt_for_share(est.roll_rad.cos() * est.pitch_rad.cos())
+        self.tilt_for_share(est.roll_rad.sin_cos().1 * est.pitch_rad.sin_cos().1)
     }
 
     /// [`LocalController::tilt_factor`] for a known `cos(phi) cos(theta)`: the

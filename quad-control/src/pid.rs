@@ -363,7 +363,7 @@ impl Pid {
     }
 
     /// The error term as the update computes it: bounded by `b` (the difference of two finite
-    /// values may be infinite, which the wrap would make NaN; [`Pid::law`] without `BOUND` has
+    /// values may be infinite, which the wrap would make NaN; [`Pid::law`] unbounded has
     /// checked that it is within the bound), wrapped (if configured) and saturated.
     fn error(&self, input: &PidInput, b: impl Fn(f32) -> f32) -> f32 {
         let mut e = b(input.setpoint - input.measurement);
@@ -436,20 +436,22 @@ impl Pid {
         // The law in plain f32; only if the error is beyond f32::MAX / 8 or a term overflowed
         // (kp * 1e38, a tiny dt, ...) is it computed again with every term bounded to
         // f32::MAX / 8, so that no finite input can make the state non-finite.
-        match self.law::<false>(input) {
+        match self.law(input, false) {
             Some(output) => output,
-            None => self.law::<true>(input).unwrap_or(0.0),
+            None => self.law(input, true).unwrap_or(0.0),
         }
     }
 
     /// The control law (see [`PidConfig`]): stores the new state and returns the output, or,
-    /// without `BOUND`, returns `None` and stores nothing if the error is beyond
-    /// `f32::MAX / 8` or a term overflowed. With `BOUND`, every term is bounded to
-    /// `f32::MAX / 8` so that sums of them stay finite, and it always stores.
-    fn law<const BOUND: bool>(&mut self, input: &PidInput) -> Option<f32> {
-        let b = |x: f32| if BOUND { bounded(x) } else { x };
+    /// unbounded, returns `None` and stores nothing if the error is beyond `f32::MAX / 8` or a
+    /// term overflowed. With `bound`, every term is bounded to `f32::MAX / 8` so that sums of
+    /// them stay finite, and it always stores. One function for both (a run-time flag, not a
+    /// const parameter): the AR.Drone 1's firmware has room for one copy of the law, not two.
+    #[inline(never)]
+    fn law(&mut self, input: &PidInput, bound: bool) -> Option<f32> {
+        let b = |x: f32| if bound { bounded(x) } else { x };
         // The inputs are finite, so the difference is finite or infinite, never NaN.
-        if !BOUND && (input.setpoint - input.measurement).abs() > BIG {
+        if !bound && (input.setpoint - input.measurement).abs() > BIG {
             return None;
         }
         let c = &self.config;
@@ -499,7 +501,7 @@ impl Pid {
         // The sum of the integral, the derivative and the other terms: finite only if every
         // one of them is, so this one test covers every value stored.
         let unlimited = p + integral + d + ff;
-        if !BOUND && !unlimited.is_finite() {
+        if !bound && !unlimited.is_finite() {
             return None;
         }
         let output = clamp_f(unlimited, c.output_min, c.output_max);

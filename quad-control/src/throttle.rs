@@ -16,14 +16,15 @@ fn vertical_share(roll_rad: f32, pitch_rad: f32, tilt_limit_rad: f32) -> f32 {
 /// `cos(tilt_limit_rad)` with the limit clamped to [0, 1.5] rad: the floor of
 /// [`vertical_share_floored`], computed once by the controllers (not per step).
 pub(crate) fn tilt_floor(tilt_limit_rad: f32) -> f32 {
-    tilt_limit_rad.clamp(0.0, 1.5).cos()
+    // The cosine of sin_cos: the firmware then links one sin/cos routine (the same value).
+    tilt_limit_rad.clamp(0.0, 1.5).sin_cos().1
 }
 
 /// `cos(phi) cos(theta)` floored at `floor` (from [`tilt_floor`]); a NaN angle gives `floor`,
 /// a NaN floor (a NaN tilt limit given to the public functions) leaves the share unfloored.
 #[inline]
 pub(crate) fn vertical_share_floored(roll_rad: f32, pitch_rad: f32, floor: f32) -> f32 {
-    let c = roll_rad.cos() * pitch_rad.cos();
+    let c = roll_rad.sin_cos().1 * pitch_rad.sin_cos().1;
     if c.is_nan() { floor } else { c.max(floor) }
 }
 

@@ -1,7 +1,8 @@
 //! The model-based estimators of issue 17 (the thesis' chapter 7) on simulated flights with
-//! drag: velocity from the rotor drag without camera fixes, the wind with fixes, and attitude
-//! from the input torque. The estimators run on the recorded sensors at the IMU rate, beside
-//! the flight (they do not fly it: the FlightController does not offer them yet).
+//! drag: velocity from the rotor drag without camera fixes (in still air and in wind), the wind
+//! with fixes and the ground velocity through a camera outage, and attitude from the input
+//! torque. The estimators run on the recorded sensors at the IMU rate, beside the flight (they
+//! do not fly it: the FlightController does not offer them yet).
 
 use nalgebra::Vector3;
 use quad_dynamics::{AirResistance, ArDrone, EulerAngles};
@@ -11,8 +12,9 @@ use quad_estimators::{
     WindPositionConfig, WindPositionFilter,
 };
 
-use super::{ExperimentOutput, fly, mode_name};
+use super::{ExperimentOutput, Figure, fly, mode_name};
 use crate::sim::engine::SimError;
+use crate::sim::plot::{Panel, Series};
 use crate::sim::record::{Run, Sample};
 use crate::sim::scenario::{
     CAMERA_CENTER_M, GlobalFilter, HOVER_HEIGHT_M, LocalFilter, MetricsWindow, Reference, Scenario,
@@ -41,11 +43,29 @@ fn realistic(name: &str, seed: u64, reference: Reference, duration_s: f64) -> Sc
     }
 }
 
-/// The sensors of one sample as the drag filter takes them.
+/// Where the drag filter's roll and pitch come from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Attitude {
+    /// The flight's own estimate (the thesis' high-pass filter): it loses a held tilt.
+    Flown,
+    /// The filter bank's Kalman filter (4.16-4.24), which the accelerometer keeps on a held
+    /// tilt (in steady flight through wind the drag it reads balances the tilt's gravity share).
+    BankKalman,
+}
+
+/// The sensors of one sample as the drag filter takes them, with the flight's attitude.
 fn drag_sample(s: &Sample, dt: f32) -> DragSample {
+    drag_sample_with(s, dt, Attitude::Flown)
+}
+
+fn drag_sample_with(s: &Sample, dt: f32, attitude: Attitude) -> DragSample {
+    let roll_pitch_rad = match attitude {
+        Attitude::Flown => [s.est_euler_rad[0] as f32, s.est_euler_rad[1] as f32],
+        Attitude::BankKalman => [s.bank_roll_rad[3] as f32, s.bank_pitch_rad[3] as f32],
+    };
     DragSample {
         accel_m_s2: s.accel_m_s2.map(|a| a as f32),
-        roll_pitch_rad: [s.est_euler_rad[0] as f32, s.est_euler_rad[1] as f32],
+        roll_pitch_rad,
         body_rate_rad_s: s.gyro_rad_s.map(|w| w as f32),
         vertical_speed_m_s: s.est_velocity_m_s[2] as f32,
         rotor_speed_sum_rad_s: s.motor_command_rad_s.iter().sum::<f64>() as f32,
@@ -74,16 +94,22 @@ fn rms_between(t: &[f64], e: &[[f64; 2]], from: f64, to: f64) -> f64 {
     (sq / n.max(1) as f64).sqrt()
 }
 
-/// Velocity without any fix on one run: the drag filter's error, and the plain integral of
-/// the accelerometer (rotated by the estimated attitude, gravity removed) beside it.
-fn velocity_errors(run: &Run) -> (Vec<f64>, Vec<[f64; 2]>, Vec<[f64; 2]>) {
+/// Velocity without any fix on one run in the constant `wind_m_s`: the drag filter's error
+/// against the true air-relative velocity (body frame), and the plain integral of the
+/// accelerometer (rotated by the estimated attitude, gravity removed) against the true ground
+/// velocity beside it.
+fn velocity_errors(
+    run: &Run,
+    wind_m_s: [f64; 3],
+    attitude: Attitude,
+) -> (Vec<f64>, Vec<[f64; 2]>, Vec<[f64; 2]>) {
     let dt = (1.0 / RATE_HZ) as f32;
     let mut f = DragVelocityFilter::new(DragVelocityConfig::default()).expect("default config");
     let mut integral = [0.0f64; 2];
     let (mut t, mut drag, mut plain) = (Vec::new(), Vec::new(), Vec::new());
     for s in run.samples.iter().filter(|s| s.t_s >= 0.0) {
-        let truth = true_air_velocity_body(s, [0.0; 3]);
-        let Ok(est) = f.update(&drag_sample(s, dt)) else {
+        let truth = true_air_velocity_body(s, wind_m_s);
+        let Ok(est) = f.update(&drag_sample_with(s, dt, attitude)) else {
             continue;
         };
         let [r, p, y] = s.est_euler_rad;
@@ -99,10 +125,26 @@ fn velocity_errors(run: &Run) -> (Vec<f64>, Vec<[f64; 2]>, Vec<[f64; 2]>) {
     (t, drag, plain)
 }
 
-/// Issue 17's velocity claim: over `seeds` 60 s realistic flights with drag in still air,
-/// flying a figure eight at up to 1 m/s, the drag filter's horizontal (air-relative, body
-/// frame) velocity error without any camera fix.
-fn velocity_without_fixes(out: &mut ExperimentOutput, seeds: u64) -> Result<(), SimError> {
+/// Issue 17's velocity claim: over `seeds` 60 s realistic flights with drag, flying a figure
+/// eight at up to 1 m/s, the drag filter's horizontal (air-relative, body frame) velocity error
+/// without any camera fix; in still air (`wind_m_s` zero, experiment `model_velocity_no_fix`,
+/// on the flight's own attitude estimate) and in a constant wind
+/// (`model_velocity_no_fix_wind`), where drag measures only the air-relative velocity and the
+/// drone holds a tilt against it, which the flight's high-pass attitude loses: there the
+/// filter takes the bank's Kalman attitude ([`Attitude::BankKalman`]). The first seed's errors
+/// go to `figure`.
+fn velocity_without_fixes(
+    out: &mut ExperimentOutput,
+    seeds: u64,
+    wind_m_s: [f64; 3],
+    figure: &mut Vec<Panel>,
+) -> Result<(), SimError> {
+    let still = wind_m_s == [0.0; 3];
+    let exp = if still {
+        "model_velocity_no_fix"
+    } else {
+        "model_velocity_no_fix_wind"
+    };
     let [cx, cy] = CAMERA_CENTER_M;
     let eight = Reference::FigureEight {
         center_x_m: cx,
@@ -117,19 +159,41 @@ fn velocity_without_fixes(out: &mut ExperimentOutput, seeds: u64) -> Result<(), 
     let (mut worst, mut first_sq, mut last_sq, mut plain_sq) = (0.0f64, 0.0, 0.0, 0.0);
     let mut runs = 0;
     for seed in 1..=seeds {
-        let scenario = realistic("model_velocity_no_fix", seed, eight.clone(), 60.0);
+        let mut scenario = realistic(exp, seed, eight.clone(), 60.0);
+        scenario.config.wind = WindConfig {
+            constant_m_s: wind_m_s,
+            ..WindConfig::default()
+        };
         let run = fly(out, &scenario)?;
-        let (t, drag, plain) = velocity_errors(&run);
+        let attitude = if still {
+            Attitude::Flown
+        } else {
+            Attitude::BankKalman
+        };
+        let (t, drag, plain) = velocity_errors(&run, wind_m_s, attitude);
         worst = worst.max(rms_between(&t, &drag, 0.0, 60.0));
         first_sq += rms_between(&t, &drag, 0.0, 10.0).powi(2);
         last_sq += rms_between(&t, &drag, 50.0, 60.0).powi(2);
         plain_sq += rms_between(&t, &plain, 50.0, 60.0).powi(2);
         runs += 1;
         if seed == 1 {
+            let x = |e: &[[f64; 2]]| e.iter().map(|e| e[0]).collect::<Vec<_>>();
+            figure.push(Panel {
+                title: format!(
+                    "{exp}: velocity error along body x without fixes (seed 1{})",
+                    if still { ", still air" } else { ", 2 m/s wind" }
+                ),
+                x_label: "t [s]".to_owned(),
+                y_label: "error [m/s]".to_owned(),
+                series: vec![
+                    Series::new("DragVelocityFilter (air-relative)", &t, &x(&drag)),
+                    Series::new("accelerometer integral (ground)", &t, &x(&plain)),
+                ],
+                equal_axes: false,
+            });
             out.runs.push(run);
         }
     }
-    let exp = "model_velocity_no_fix";
     let mode = mode_name(crate::sim::Mode::Realistic);
     out.rows.push(
         SummaryRow::new(exp, mode, "worst_rms_velocity_error", worst, "m/s")
@@ -155,8 +219,14 @@ fn velocity_without_fixes(out: &mut ExperimentOutput, seeds: u64) -> Result<(), 
     Ok(())
 }
 
+/// When the camera outage of [`wind_with_fixes`] starts and how long it lasts, s.
+const OUTAGE_START_S: f64 = 20.0;
+const OUTAGE_S: f64 = 3.0;
+
 /// Issue 17's wind claim: hovering in a constant 2 m/s wind along x with camera fixes at
-/// 30 Hz, the wind estimate after 20 s.
+/// 30 Hz, the wind estimate after 20 s; then a 3 s camera outage (the filter is given no fix,
+/// the flight keeps its own), through which the ground velocity is the drag filter's
+/// air-relative velocity plus the held wind.
 fn wind_with_fixes(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError> {
     let [cx, cy] = CAMERA_CENTER_M;
     let wind = [2.0, 0.0, 0.0];
@@ -172,7 +242,7 @@ fn wind_with_fixes(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError
                 y_m: cy,
             }],
         },
-        25.0,
+        OUTAGE_START_S + OUTAGE_S + 1.0,
     );
     scenario.config.wind = WindConfig {
         constant_m_s: wind,
@@ -185,6 +255,7 @@ fn wind_with_fixes(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError
     let mut fixes = 0;
     let mut started = false;
     let mut error_at_20 = f64::NAN;
+    let (mut outage_sq, mut outage_n, mut outage_drift) = (0.0f64, 0usize, f64::NAN);
     for s in run.samples.iter().filter(|s| s.t_s >= 0.0) {
         if drag.update(&drag_sample(s, dt)).is_err() {
             continue;
@@ -204,33 +275,67 @@ fn wind_with_fixes(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError
             fixes = s.camera_fixes;
         }
         let _ = position.predict(air, dt);
+        let in_outage = s.t_s >= OUTAGE_START_S && s.t_s < OUTAGE_START_S + OUTAGE_S;
         if s.camera_fixes != fixes {
             fixes = s.camera_fixes;
-            let _ = position.correct([s.camera_m[0] as f32, s.camera_m[1] as f32]);
+            if !in_outage {
+                let _ = position.correct([s.camera_m[0] as f32, s.camera_m[1] as f32]);
+            }
         }
-        if error_at_20.is_nan() && s.t_s >= 20.0 {
+        if error_at_20.is_nan() && s.t_s >= OUTAGE_START_S {
             let w = position.wind_m_s();
             error_at_20 = (f64::from(w[0]) - wind[0]).hypot(f64::from(w[1]) - wind[1]);
         }
+        if in_outage {
+            let g = position.ground_velocity_m_s(air);
+            let v = s.velocity_m_s;
+            outage_sq += (f64::from(g[0]) - v[0]).powi(2) + (f64::from(g[1]) - v[1]).powi(2);
+            outage_n += 1;
+            let p = position.position_m();
+            outage_drift =
+                (f64::from(p[0]) - s.position_m[0]).hypot(f64::from(p[1]) - s.position_m[1]);
+        }
     }
+    let mode = mode_name(crate::sim::Mode::Realistic);
     out.rows.push(
         SummaryRow::new(
             "model_wind",
-            mode_name(crate::sim::Mode::Realistic),
+            mode,
             "wind_error_after_20s",
             error_at_20,
             "m/s",
         )
         .with_claim(Claim::at_most(0.2)),
     );
+    // The ground velocity through the outage, held to the issue's velocity bound; the
+    // position estimate's drift is an observation (the flight itself keeps its fixes).
+    out.rows.push(
+        SummaryRow::new(
+            "model_wind_outage_3s",
+            mode,
+            "rms_ground_velocity_error",
+            (outage_sq / outage_n.max(1) as f64).sqrt(),
+            "m/s",
+        )
+        .with_claim(Claim::at_most(0.15)),
+    );
+    out.rows.push(SummaryRow::new(
+        "model_wind_outage_3s",
+        mode,
+        "position_estimate_drift",
+        outage_drift,
+        "m",
+    ));
     out.runs.push(run);
     Ok(())
 }
 
 /// Attitude from the torque model on one run, against the filter bank's gyro-and-accelerometer
 /// filters: RMS roll and pitch errors (rad) of the torque-model Kalman filter, its
-/// complementary form, and the better of the bank's complementary and Kalman filters.
-fn attitude_errors(run: &Run) -> (f64, f64, f64) {
+/// complementary form, and the better of the bank's complementary and Kalman filters; and per
+/// sample the time and the roll (rad) of the truth, of the two torque-model filters and of the
+/// bank's complementary and Kalman filters, for the figure.
+fn attitude_errors(run: &Run) -> (f64, f64, f64, Vec<[f64; 6]>) {
     let params = ArDrone::thesis();
     let allocation = params.allocation::<f64>().expect("thesis parameters");
     let inertia = params.inertia_kg_m2;
@@ -240,6 +345,7 @@ fn attitude_errors(run: &Run) -> (f64, f64, f64) {
     let mut kalman = TorqueAttitudeKalman::new(TorqueAttitudeConfig::default()).expect("default");
     let mut comp = TorqueAttitudeComplementary::new(0.02, 20.0, 80.0).expect("valid");
     let (mut sq, mut n) = ([0.0f64; 4], 0usize);
+    let mut roll = Vec::new();
     // The command in force over the interval that ends at a sample is the previous sample's.
     let mut previous_command: Option<[f64; 4]> = None;
     for s in run.samples.iter().filter(|s| s.t_s >= 0.0) {
@@ -287,6 +393,14 @@ fn attitude_errors(run: &Run) -> (f64, f64, f64) {
             *slot += e2([s.bank_roll_rad[j], s.bank_pitch_rad[j]]);
         }
         n += 1;
+        roll.push([
+            s.t_s,
+            truth[0],
+            f64::from(k[0]),
+            f64::from(c[0]),
+            s.bank_roll_rad[2],
+            s.bank_roll_rad[3],
+        ]);
     }
     let rms = |x: f64| (x / n.max(1) as f64).sqrt();
     let best_bank = sq[2..]
@@ -294,20 +408,40 @@ fn attitude_errors(run: &Run) -> (f64, f64, f64) {
         .map(|&x| rms(x))
         .filter(|x| x.is_finite())
         .fold(f64::INFINITY, f64::min);
-    (rms(sq[0]), rms(sq[1]), best_bank)
+    (rms(sq[0]), rms(sq[1]), best_bank, roll)
 }
 
-/// Issue 17's attitude claim: over the 15 degree roll step (with drag, realistic sensors) and
-/// the realistic circle, the torque-model estimates against the best of the chapter 4 filters.
-fn torque_attitude(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError> {
+/// Issue 17's attitude claims: over the 15 degree roll step (with drag, realistic sensors) and
+/// the realistic circle, the torque-model estimates against the best of the chapter 4 filters
+/// (at least 30 % below); hovering at rest, no worse. The roll step's roll goes to `figure`.
+fn torque_attitude(
+    out: &mut ExperimentOutput,
+    seed: u64,
+    figure: &mut Vec<Panel>,
+) -> Result<(), SimError> {
     let mut roll_step = Scenario::filters_roll_step(seed, true);
     roll_step.name = "model_attitude_roll_step".to_owned();
     let mut circle = Scenario::circle(SimConfig::realistic(seed), GlobalFilter::LowPass, 0.0, 1.0);
     circle.name = "model_attitude_circle".to_owned();
     circle.config.record_rate_hz = RATE_HZ;
-    for scenario in [roll_step, circle] {
+    let [cx, cy] = CAMERA_CENTER_M;
+    let at_rest = realistic(
+        "model_attitude_at_rest",
+        seed,
+        Reference::Waypoints {
+            height_m: HOVER_HEIGHT_M,
+            yaw_rad: 0.0,
+            points: vec![crate::sim::Waypoint {
+                at_s: 0.0,
+                x_m: cx,
+                y_m: cy,
+            }],
+        },
+        30.0,
+    );
+    for (scenario, bound) in [(roll_step, 0.7), (circle, 0.7), (at_rest, 1.0)] {
         let run = fly(out, &scenario)?;
-        let (kalman, comp, best) = attitude_errors(&run);
+        let (kalman, comp, best, roll) = attitude_errors(&run);
         let exp = &scenario.name;
         let mode = mode_name(scenario.config.mode);
         out.rows.push(SummaryRow::new(
@@ -325,9 +459,9 @@ fn torque_attitude(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError
                 value.to_degrees(),
                 "deg",
             ));
-            // Issue 17's 30 % for the Kalman form, which reads the accelerometer as a drag
-            // sensor; the complementary form has only the accelerometer's (wrong) tilt, weakly,
-            // and is an observation.
+            // Issue 17's 30 % (no worse at rest) for the Kalman form, which reads the
+            // accelerometer as a drag sensor; the complementary form has only the
+            // accelerometer's (wrong) tilt, weakly, and is an observation.
             let row = SummaryRow::new(
                 exp,
                 mode,
@@ -336,9 +470,33 @@ fn torque_attitude(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError
                 "ratio",
             );
             out.rows.push(if name == "torque_kalman" {
-                row.with_claim(Claim::at_most(0.7))
+                row.with_claim(Claim::at_most(bound))
             } else {
                 row
+            });
+        }
+        if exp == "model_attitude_roll_step" {
+            let column = |k: usize| roll.iter().map(|r| r[k].to_degrees()).collect::<Vec<_>>();
+            let t: Vec<f64> = roll.iter().map(|r| r[0]).collect();
+            let names = [
+                "truth",
+                "TorqueAttitudeKalman",
+                "TorqueAttitudeComplementary",
+                "complementary (4.12)",
+                "Kalman (4.16-4.24)",
+            ];
+            figure.push(Panel {
+                title: "model_attitude_roll_step: roll, the torque-model filters beside the \
+                        chapter 4 filters (seed 1)"
+                    .to_owned(),
+                x_label: "t [s]".to_owned(),
+                y_label: "roll [deg]".to_owned(),
+                series: names
+                    .iter()
+                    .enumerate()
+                    .map(|(k, name)| Series::new(name, &t, &column(k + 1)))
+                    .collect(),
+                equal_axes: false,
             });
         }
         out.runs.push(run);
@@ -347,12 +505,23 @@ fn torque_attitude(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError
 }
 
 /// The model-based estimators of issue 17 beside simulated flights with drag (realistic
-/// sensors): velocity without fixes over `seeds` flights, the wind with fixes, and the
-/// torque-model attitude on the roll step and the circle. Rows `model_*`.
+/// sensors): velocity without fixes over `seeds` flights in still air and as many in a 2 m/s
+/// wind, the wind with fixes and the ground velocity through an outage, and the torque-model
+/// attitude on the roll step, the circle and at rest. Rows `model_*`; figure
+/// `model_estimators` (the velocity errors and the roll step beside the chapter 4 filters).
 pub fn model_estimators(seeds: u64, seed: u64) -> Result<ExperimentOutput, SimError> {
     let mut out = ExperimentOutput::default();
-    velocity_without_fixes(&mut out, seeds)?;
+    let mut panels = Vec::new();
+    velocity_without_fixes(&mut out, seeds, [0.0; 3], &mut panels)?;
+    velocity_without_fixes(&mut out, seeds, [2.0, 0.0, 0.0], &mut panels)?;
     wind_with_fixes(&mut out, seed)?;
-    torque_attitude(&mut out, seed)?;
+    torque_attitude(&mut out, seed, &mut panels)?;
+    out.figures.push(Figure {
+        file: "model_estimators".into(),
+        title: "Model-based estimators (issue 17): velocity from drag without fixes, attitude \
+                from the input torque"
+            .into(),
+        panels,
+    });
     Ok(out)
 }

@@ -21,6 +21,65 @@ const REBASE_RATIO: f32 = 64.0;
 /// right after it. Uniform sampling has steps of at most the span (`N >= 2`).
 const GAP_FACTOR: f32 = 4.0;
 
+/// The window's sums of `u = x` and `v = y - y0` (see [`Window`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sums {
+    su: f32,
+    sv: f32,
+    suu: f32,
+    suv: f32,
+}
+
+impl Sums {
+    const ZERO: Self = Self {
+        su: 0.0,
+        sv: 0.0,
+        suu: 0.0,
+        suv: 0.0,
+    };
+
+    /// `Σ (u - ū)²` and `Σ (u - ū)(v - v̄)` over `count` samples (zero with fewer than two).
+    fn centred(&self, count: u16) -> (f32, f32) {
+        let n = count as f32;
+        if count < 2 {
+            return (0.0, 0.0);
+        }
+        (
+            self.suu - self.su * self.su / n,
+            self.suv - self.su * self.sv / n,
+        )
+    }
+}
+
+/// What adding one sample does to a [`Window`], worked out without changing it (so that
+/// an update can refuse a sample whose result would not be finite before anything is
+/// written; see [`Window::plan`]).
+#[derive(Clone, Copy)]
+struct Step {
+    /// The new sample, at the window's current origin.
+    x: f32,
+    y: f32,
+    /// The origin of the sums' values once the sample is in (set by the first sample).
+    y0: f32,
+    /// Samples in the window once the sample is in.
+    count: u16,
+    /// `true` if the window is re-summed right after the sample (the origin then moves to it).
+    resum: bool,
+    /// The sums the window ends with: shifted by the sample, or re-summed exactly (`resum`).
+    sums: Sums,
+}
+
+impl Step {
+    /// `true` if every sum the window would end with, and its newest time, is finite (the
+    /// newest time is `x`, or `x - x` after a re-summation: finite alike).
+    fn sums_finite(&self) -> bool {
+        let s = self.sums;
+        [s.su, s.sv, s.suu, s.suv, self.x]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}
+
 /// The window and its sums, shared by both regressions: samples `(x, y)` with `x` the time (or
 /// the sample index) relative to an origin inside the window, and the sums of `u = x`,
 /// `v = y - y0` over the window, `(0, y0)` being the newest sample at the last re-summation.
@@ -33,6 +92,11 @@ const GAP_FACTOR: f32 = 4.0;
 /// the origin moves to the newest sample and the sums are re-summed exactly from the window,
 /// so the origin stays inside the window, rounding does not accumulate and a sample that has
 /// left the window leaves no trace in them.
+///
+/// A sample is added in two parts: [`plan`](Self::plan) works out every value the window
+/// would end with, reading only, and [`commit`](Self::commit) writes them. An update checks
+/// the plan in between, so a refused sample leaves the window untouched without a copy of it
+/// to fall back on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Window<const N: usize> {
     xs: [f32; N],
@@ -47,10 +111,7 @@ struct Window<const N: usize> {
     /// The origin of the sums' values: the newest sample at the last re-summation (whose time
     /// is the origin of `xs`).
     y0: f32,
-    su: f32,
-    sv: f32,
-    suu: f32,
-    suv: f32,
+    sums: Sums,
 }
 
 impl<const N: usize> Window<N> {
@@ -61,10 +122,7 @@ impl<const N: usize> Window<N> {
         count: 0,
         since_resum: 0,
         y0: 0.0,
-        su: 0.0,
-        sv: 0.0,
-        suu: 0.0,
-        suv: 0.0,
+        sums: Sums::ZERO,
     };
 
     /// Samples in the window.
@@ -90,89 +148,132 @@ impl<const N: usize> Window<N> {
         }
     }
 
-    /// `Σ (u - ū)²` and `Σ (u - ū)(v - v̄)` (zero with fewer than two samples).
-    fn centred(&self) -> (f32, f32) {
-        let n = self.count as f32;
-        if self.count < 2 {
-            return (0.0, 0.0);
-        }
-        (
-            self.suu - self.su * self.su / n,
-            self.suv - self.su * self.sv / n,
-        )
-    }
-
-    /// Adds `(x_newest + dx, y)`, dropping the oldest sample of a full window.
-    fn push(&mut self, y: f32, dx: f32) {
+    /// What adding `(x_newest + dx, y)` (dropping the oldest sample of a full window) leads
+    /// to; the window is not changed.
+    ///
+    /// The arithmetic is that of adding the sample and then, once every `N` samples, after a
+    /// gap or when the centred sum cancels, moving the origin to the new sample and
+    /// re-summing the window exactly, operation for operation, so [`commit`](Self::commit)
+    /// leaves the window as adding the sample in place would, bit for bit.
+    fn plan(&self, y: f32, dx: f32) -> Step {
         let gap = self.count >= 1 && dx > GAP_FACTOR * self.span();
-        let x = if self.count == 0 {
-            self.y0 = y;
-            0.0
+        let (x, y0) = if self.count == 0 {
+            (0.0, y)
         } else {
-            self.newest().0 + dx
+            (self.newest().0 + dx, self.y0)
         };
+        let mut sums = self.sums;
+        let mut count = self.count;
         let mut removed_sq = 0.0_f32;
         let head = usize::from(self.head);
         if self.len() == N {
             if let (Some(&uo), Some(&yo)) = (self.xs.get(head), self.ys.get(head)) {
-                let vo = yo - self.y0;
+                let vo = yo - y0;
                 removed_sq = uo * uo;
-                self.su -= uo;
-                self.sv -= vo;
-                self.suu -= uo * uo;
-                self.suv -= uo * vo;
+                sums.su -= uo;
+                sums.sv -= vo;
+                sums.suu -= uo * uo;
+                sums.suv -= uo * vo;
             }
         } else {
-            self.count += 1;
+            count += 1;
         }
-        let (u, v) = (x, y - self.y0);
-        self.su += u;
-        self.sv += v;
-        self.suu += u * u;
-        self.suv += u * v;
+        let (u, v) = (x, y - y0);
+        sums.su += u;
+        sums.sv += v;
+        sums.suu += u * u;
+        sums.suv += u * v;
+        let (den, _) = sums.centred(count);
+        let magnitude = sums.suu.max(removed_sq);
+        // (A NaN centred sum counts as cancelling.)
+        let cancels = count >= 2 && (den.is_nan() || magnitude > REBASE_RATIO * den);
+        let resum = usize::from(self.since_resum) + 1 >= N || gap || cancels;
+        let sums = if resum {
+            self.resummed(x, y, count)
+        } else {
+            sums
+        };
+        Step {
+            x,
+            y,
+            y0,
+            count,
+            resum,
+            sums,
+        }
+    }
+
+    /// The exact sums over the window with `(x, y)` written at `head` and `count` samples,
+    /// about the origin `(x, y)` (O(N)): what re-summing it after adding the sample gives.
+    fn resummed(&self, x: f32, y: f32, count: u16) -> Sums {
+        let head = usize::from(self.head);
+        let mut s = Sums::ZERO;
+        // While filling, the samples are at 0..count; once full, everywhere.
+        for (i, (&xi, &yi)) in self
+            .xs
+            .iter()
+            .zip(&self.ys)
+            .take(usize::from(count))
+            .enumerate()
+        {
+            let (xi, yi) = if i == head { (x, y) } else { (xi, yi) };
+            let (u, v) = (xi - x, yi - y);
+            s.su += u;
+            s.sv += v;
+            s.suu += u * u;
+            s.suv += u * v;
+        }
+        s
+    }
+
+    /// Writes what [`plan`](Self::plan) worked out (from this same window).
+    fn commit(&mut self, step: &Step) {
+        let head = usize::from(self.head);
         // `head < N` always (it only ever advances modulo N); `get_mut` instead of indexing
         // keeps the step free of a bounds-check panic path.
         if let (Some(xs), Some(ys)) = (self.xs.get_mut(head), self.ys.get_mut(head)) {
-            *xs = x;
-            *ys = y;
+            *xs = step.x;
+            *ys = step.y;
         }
         // `< N <= u16::MAX`: the conversion is exact.
         self.head = ((head + 1) % N) as u16;
-        self.since_resum += 1;
-        let (den, _) = self.centred();
-        let magnitude = self.suu.max(removed_sq);
-        // (A NaN centred sum counts as cancelling.)
-        let cancels = self.count >= 2 && (den.is_nan() || magnitude > REBASE_RATIO * den);
-        if usize::from(self.since_resum) >= N || gap || cancels {
-            self.resum();
+        self.count = step.count;
+        self.sums = step.sums;
+        if step.resum {
+            // The origin moves to the new sample: its time 0, its value `y0`.
+            for x in self.xs.iter_mut().take(usize::from(step.count)) {
+                *x -= step.x;
+            }
+            self.y0 = step.y;
+            self.since_resum = 0;
+        } else {
+            self.y0 = step.y0;
+            self.since_resum += 1;
         }
     }
 
-    /// Moves the origin to the newest sample (its time 0, its value `y0`) and re-sums exactly
-    /// (O(N), once every N samples and after a gap).
-    fn resum(&mut self) {
-        let (x0, y0) = self.newest();
-        let (mut su, mut sv, mut suu, mut suv) = (0.0, 0.0, 0.0, 0.0);
-        // While filling, the samples are at 0..count; once full, everywhere.
-        let count = self.len();
-        for (x, &y) in self.xs.iter_mut().zip(&self.ys).take(count) {
-            *x -= x0;
-            let (u, v) = (*x, y - y0);
-            su += u;
-            sv += v;
-            suu += u * u;
-            suv += u * v;
-        }
-        self.y0 = y0;
-        (self.su, self.sv, self.suu, self.suv) = (su, sv, suu, suv);
-        self.since_resum = 0;
+    /// Adds `(x_newest + dx, y)`, dropping the oldest sample of a full window.
+    fn push(&mut self, y: f32, dx: f32) {
+        let step = self.plan(y, dx);
+        self.commit(&step);
     }
 
-    /// `true` if every sum is finite.
-    fn sums_finite(&self) -> bool {
-        [self.su, self.sv, self.suu, self.suv, self.newest().0]
-            .iter()
-            .all(|v| v.is_finite())
+    /// Adds `(x_newest + dx, y)` if the window's sums and `slope(count, sums)` of the window
+    /// with it are finite, and returns that slope; otherwise
+    /// [`EstimatorError::NonFiniteResult`] and the window is unchanged.
+    fn try_push(
+        &mut self,
+        y: f32,
+        dx: f32,
+        slope: impl FnOnce(u16, &Sums) -> Option<f32>,
+    ) -> Result<Option<f32>, EstimatorError> {
+        let step = self.plan(y, dx);
+        let d = slope(step.count, &step.sums);
+        if !(step.sums_finite() && d.is_none_or(f32::is_finite)) {
+            return Err(EstimatorError::NonFiniteResult);
+        }
+        self.commit(&step);
+        Ok(d)
     }
 }
 
@@ -304,15 +405,19 @@ impl<const N: usize> RegressionDerivative<N> {
 
     /// The current derivative estimate in units per second, `None` with fewer than two samples.
     pub fn derivative(&self) -> Option<f32> {
-        let n = self.window.len();
-        if n < 2 {
+        Self::slope(self.window.count, &self.window.sums, self.sample_period_s)
+    }
+
+    /// The derivative of a window of `count` samples with sums `sums`.
+    fn slope(count: u16, sums: &Sums, sample_period_s: f32) -> Option<f32> {
+        if count < 2 {
             return None;
         }
-        let nf = n as f32;
+        let nf = count as f32;
         // Σ (x - x̄)² = n (n² - 1) / 12 for x = 0..n, exactly (the indices are integers).
         let sxx_c = nf * (nf * nf - 1.0) / 12.0;
-        let (_, sxy_c) = self.window.centred();
-        Some(sxy_c / sxx_c / self.sample_period_s)
+        let (_, sxy_c) = sums.centred(count);
+        Some(sxy_c / sxx_c / sample_period_s)
     }
 
     /// Adds sample `y` and returns the derivative (units of `y` per second), `None` until two
@@ -328,14 +433,10 @@ impl<const N: usize> RegressionDerivative<N> {
     /// once it has left the window.
     pub fn update(&mut self, y: f32) -> Result<Option<f32>, EstimatorError> {
         check_sample(y)?;
-        let mut next = *self;
-        next.window.push(y, 1.0);
-        let d = next.derivative();
-        if !(next.window.sums_finite() && d.is_none_or(f32::is_finite)) {
-            return Err(EstimatorError::NonFiniteResult);
-        }
-        *self = next;
-        Ok(d)
+        let period = self.sample_period_s;
+        // Checked before anything is written (no copy of the window to commit).
+        self.window
+            .try_push(y, 1.0, |count, sums| Self::slope(count, sums, period))
     }
 }
 
@@ -452,10 +553,15 @@ impl<const N: usize> TimedRegressionDerivative<N> {
 
     /// The current derivative estimate in units per second, `None` with fewer than two samples.
     pub fn derivative(&self) -> Option<f32> {
-        if self.window.count < 2 {
+        Self::slope(self.window.count, &self.window.sums)
+    }
+
+    /// The derivative of a window of `count` samples with sums `sums`.
+    fn slope(count: u16, sums: &Sums) -> Option<f32> {
+        if count < 2 {
             return None;
         }
-        let (den, num) = self.window.centred();
+        let (den, num) = sums.centred(count);
         Some(num / den)
     }
 
@@ -472,13 +578,250 @@ impl<const N: usize> TimedRegressionDerivative<N> {
     pub fn update(&mut self, y: f32, dt_s: f32) -> Result<Option<f32>, EstimatorError> {
         check_sample(y)?;
         check_dt(dt_s)?;
-        let mut next = *self;
-        next.window.push(y, dt_s);
-        let d = next.derivative();
-        if !(next.window.sums_finite() && d.is_none_or(f32::is_finite)) {
+        // Checked before anything is written (no copy of the window to commit).
+        self.window.try_push(y, dt_s, Self::slope)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The update checks a sample before writing it: these tests hold it to the former
+    //! algorithm (add the sample to a copy of the window, check, keep the copy), kept here as
+    //! the reference, bit for bit, and check that a refused sample changes no bit.
+
+    use super::*;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
+
+    fn cfg() -> Config {
+        Config {
+            cases: 256,
+            rng_seed: RngSeed::Fixed(0x7e61),
+            failure_persistence: None,
+            ..Config::default()
+        }
+    }
+
+    /// Every bit of a window.
+    fn bits<const N: usize>(w: &Window<N>) -> ([u32; N], [u32; N], [u16; 3], [u32; 5]) {
+        let s = w.sums;
+        (
+            w.xs.map(f32::to_bits),
+            w.ys.map(f32::to_bits),
+            [w.head, w.count, w.since_resum],
+            [w.y0, s.su, s.sv, s.suu, s.suv].map(f32::to_bits),
+        )
+    }
+
+    fn result_bits(r: Result<Option<f32>, EstimatorError>) -> Result<Option<u32>, EstimatorError> {
+        r.map(|d| d.map(f32::to_bits))
+    }
+
+    /// The former in-place addition of a sample.
+    fn reference_push<const N: usize>(w: &mut Window<N>, y: f32, dx: f32) {
+        let gap = w.count >= 1 && dx > GAP_FACTOR * w.span();
+        let x = if w.count == 0 {
+            w.y0 = y;
+            0.0
+        } else {
+            w.newest().0 + dx
+        };
+        let mut removed_sq = 0.0_f32;
+        let head = usize::from(w.head);
+        if w.len() == N {
+            let (uo, yo) = (w.xs[head], w.ys[head]);
+            let vo = yo - w.y0;
+            removed_sq = uo * uo;
+            w.sums.su -= uo;
+            w.sums.sv -= vo;
+            w.sums.suu -= uo * uo;
+            w.sums.suv -= uo * vo;
+        } else {
+            w.count += 1;
+        }
+        let (u, v) = (x, y - w.y0);
+        w.sums.su += u;
+        w.sums.sv += v;
+        w.sums.suu += u * u;
+        w.sums.suv += u * v;
+        w.xs[head] = x;
+        w.ys[head] = y;
+        w.head = ((head + 1) % N) as u16;
+        w.since_resum += 1;
+        let (den, _) = w.sums.centred(w.count);
+        let magnitude = w.sums.suu.max(removed_sq);
+        let cancels = w.count >= 2 && (den.is_nan() || magnitude > REBASE_RATIO * den);
+        if usize::from(w.since_resum) >= N || gap || cancels {
+            let (x0, y0) = w.newest();
+            let mut s = Sums::ZERO;
+            let count = w.len();
+            for (x, &y) in w.xs.iter_mut().zip(&w.ys).take(count) {
+                *x -= x0;
+                let (u, v) = (*x, y - y0);
+                s.su += u;
+                s.sv += v;
+                s.suu += u * u;
+                s.suv += u * v;
+            }
+            w.y0 = y0;
+            w.sums = s;
+            w.since_resum = 0;
+        }
+    }
+
+    fn reference_finite<const N: usize>(w: &Window<N>) -> bool {
+        let s = w.sums;
+        [s.su, s.sv, s.suu, s.suv, w.newest().0]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+
+    fn reference_update<const N: usize>(
+        d: &mut RegressionDerivative<N>,
+        y: f32,
+    ) -> Result<Option<f32>, EstimatorError> {
+        check_sample(y)?;
+        let mut next = *d;
+        reference_push(&mut next.window, y, 1.0);
+        let v = next.derivative();
+        if !(reference_finite(&next.window) && v.is_none_or(f32::is_finite)) {
             return Err(EstimatorError::NonFiniteResult);
         }
-        *self = next;
-        Ok(d)
+        *d = next;
+        Ok(v)
+    }
+
+    fn reference_update_timed<const N: usize>(
+        d: &mut TimedRegressionDerivative<N>,
+        y: f32,
+        dt: f32,
+    ) -> Result<Option<f32>, EstimatorError> {
+        check_sample(y)?;
+        check_dt(dt)?;
+        let mut next = *d;
+        reference_push(&mut next.window, y, dt);
+        let v = next.derivative();
+        if !(reference_finite(&next.window) && v.is_none_or(f32::is_finite)) {
+            return Err(EstimatorError::NonFiniteResult);
+        }
+        *d = next;
+        Ok(v)
+    }
+
+    /// Samples: ordinary, offset (cancellation), extreme but accepted, refused.
+    fn sample() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            4 => -10.0_f32..10.0,
+            2 => 100.0_f32..100.001,
+            1 => -1.0e6_f32..1.0e6,
+            1 => Just(REGRESSION_MAX_ABS_SAMPLE),
+            1 => Just(2.0e6_f32),
+            1 => Just(f32::NAN),
+        ]
+    }
+
+    /// Steps: jittered, gaps, steps too small to separate the times, overflowing, invalid.
+    fn step() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            4 => 0.03_f32..0.05,
+            1 => 1.0e-6_f32..1.0e3,
+            1 => Just(1.0e-30_f32),
+            1 => Just(1.0e30_f32),
+            1 => Just(f32::MAX),
+            1 => Just(0.0_f32),
+        ]
+    }
+
+    /// Sample periods: ordinary, and small enough for the derivative to overflow.
+    fn period() -> impl Strategy<Value = f32> {
+        prop_oneof![Just(0.04_f32), Just(1.0e-38_f32), 1.0e-6_f32..1.0]
+    }
+
+    /// Runs both estimators of window `N` over `ops`, each beside its reference: the same
+    /// results and windows bit for bit; a refused sample changes no bit.
+    fn same_as_reference<const N: usize>(
+        period: f32,
+        ops: &[(f32, f32)],
+    ) -> Result<(), TestCaseError> {
+        let mut u = RegressionDerivative::<N>::new(period).unwrap();
+        let mut ur = u;
+        let mut t = TimedRegressionDerivative::<N>::new();
+        let mut tr = t;
+        for &(y, dt) in ops {
+            let before = bits(&u.window);
+            let r = u.update(y);
+            if r.is_err() {
+                prop_assert_eq!(bits(&u.window), before, "refused {} changed the window", y);
+            }
+            prop_assert_eq!(result_bits(r), result_bits(reference_update(&mut ur, y)));
+            prop_assert_eq!(bits(&u.window), bits(&ur.window));
+
+            let before = bits(&t.window);
+            let r = t.update(y, dt);
+            if r.is_err() {
+                prop_assert_eq!(
+                    bits(&t.window),
+                    before,
+                    "refused ({}, {}) changed the window",
+                    y,
+                    dt
+                );
+            }
+            prop_assert_eq!(
+                result_bits(r),
+                result_bits(reference_update_timed(&mut tr, y, dt))
+            );
+            prop_assert_eq!(bits(&t.window), bits(&tr.window));
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(cfg())]
+
+        #[test]
+        fn updates_match_the_copying_reference_bit_for_bit(
+            period in period(),
+            ops in prop::collection::vec((sample(), step()), 1..120),
+        ) {
+            same_as_reference::<2>(period, &ops)?;
+            same_as_reference::<3>(period, &ops)?;
+            same_as_reference::<5>(period, &ops)?;
+            same_as_reference::<16>(period, &ops)?;
+        }
+    }
+
+    /// The errors found after the sample is worked in (a time or a derivative that overflows)
+    /// leave every bit as it was, at each phase of the re-summation cycle, filling or full.
+    #[test]
+    fn a_non_finite_result_changes_no_bit() {
+        let mut refused = [0_usize; 2];
+        // Each length of run puts the overflowing sample at another phase.
+        for len in 0..8_usize {
+            let mut t = TimedRegressionDerivative::<3>::new();
+            let mut u = RegressionDerivative::<3>::new(1.0e-38).unwrap();
+            for k in 0..len {
+                t.update(k as f32, 0.04).unwrap();
+                // Level samples: the derivative stays 0 at the smallest period.
+                u.update(1.0).unwrap();
+            }
+            let before = bits(&t.window);
+            // The new sample's time overflows (after the first sample, which has none).
+            let r = t.update(0.5, f32::MAX);
+            if len >= 1 {
+                assert_eq!(r, Err(EstimatorError::NonFiniteResult), "len {len}");
+                assert_eq!(bits(&t.window), before, "len {len}");
+                refused[0] += 1;
+            }
+            let before = bits(&u.window);
+            // A step of 10 over 1e-38 s overflows the derivative.
+            let r = u.update(11.0);
+            if len >= 1 {
+                assert_eq!(r, Err(EstimatorError::NonFiniteResult), "len {len}");
+                assert_eq!(bits(&u.window), before, "len {len}");
+                refused[1] += 1;
+            }
+        }
+        assert_eq!(refused, [7, 7]);
     }
 }

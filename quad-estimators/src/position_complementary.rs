@@ -233,14 +233,6 @@ impl PositionComplementaryFilter {
         self.prev = None;
     }
 
-    fn tustin(&self, dt: f32) -> Tustin {
-        if dt == self.period_s {
-            self.fixed
-        } else {
-            Tustin::new(self.gains, self.config.time_constant_s, dt)
-        }
-    }
-
     /// Fuses position `position_m` and acceleration `accel_m_s2` over `dt_s`.
     ///
     /// # Errors
@@ -268,7 +260,16 @@ impl PositionComplementaryFilter {
                 (position_m, (position_m - self.pos) / dt_s)
             }
             Some([zp, ap]) => {
-                let t = self.tustin(dt_s);
+                // The precomputed coefficients at the fixed period are read in place: a copy
+                // of them went through the stack every sample and was read back before its
+                // stores had completed.
+                let computed;
+                let t = if dt_s == self.period_s {
+                    &self.fixed
+                } else {
+                    computed = Tustin::new(self.gains, self.config.time_constant_s, dt_s);
+                    &computed
+                };
                 let (uz, ua) = (position_m + zp, accel_m_s2 + ap);
                 (
                     t.m[0][0] * self.pos + t.m[0][1] * self.vel + t.n[0][0] * uz + t.n[0][1] * ua,

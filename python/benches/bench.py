@@ -10,6 +10,7 @@ one writer of docs/results.md). Needs the package installed (`pip install ./pyth
 `--no-write` only prints.
 """
 
+import itertools
 import json
 import os
 import pathlib
@@ -39,7 +40,10 @@ def step_us():
     for k in range(2000):
         fc.step((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), DT, 0.27 + min(k, 400) * 0.0018 if k % 8 == 0 else None, sp)
     gyro, accel = (0.001, -0.002, 0.0), (0.01, 0.0, 1.0)
-    t = best_s(lambda: fc.step(gyro, accel, DT, None, sp), number=100_000)
+    # A height every 8th step as in the take-off: without heights the controller lands and
+    # stops the motors, and the steps timed would be those of the motors-off mode.
+    heights = itertools.cycle([1.0] + [None] * 7)
+    t = best_s(lambda: fc.step(gyro, accel, DT, next(heights), sp), number=100_000)
     return t * 1e6, fc.mode
 
 
@@ -64,16 +68,27 @@ def runs_ms():
     rate = 0.01 * rng.standard_normal(N)
     accel = 0.05 * rng.standard_normal(N)
     fix = rng.standard_normal(N)
+    # The timed regression's steps: 25 Hz with 10 % jitter.
+    jittered_dt = 0.04 + 0.004 * rng.uniform(-1.0, 1.0, N)
     cases = [
         ("AngleBiasKalman", "run(rate, accel)", lambda: q.AngleBiasKalman(sample_period_s=DT).run(rate, accel)),
         ("ArDroneKalman", "run(rate, accel)", lambda: q.ArDroneKalman(sample_period_s=DT).run(rate, accel)),
         ("ComplementaryFilter", "run(rate, accel)", lambda: q.ComplementaryFilter(0.5, DT).run(rate, accel)),
+        ("AlphaComplementaryFilter", "run(rate, accel)", lambda: q.AlphaComplementaryFilter(0.5, DT).run(rate, accel)),
         ("HighPassGyroIntegrator", "run(rate)", lambda: q.HighPassGyroIntegrator(2.0, DT).run(rate)),
         ("PositionKalman", "run(fix, accel)", lambda: q.PositionKalman(sample_period_s=DT).run(fix, accel)),
+        (
+            "PositionComplementaryFilter",
+            "run(fix, accel)",
+            lambda: q.PositionComplementaryFilter(sample_period_s=DT).run(fix, accel),
+        ),
+        ("LowPass", "run(u)", lambda: q.LowPass(0.1, DT).run(fix)),
+        ("LowPassDerivative", "run(u)", lambda: q.LowPassDerivative(0.1, DT).run(fix)),
         ("LowPassPositionFilter", "run(fix)", lambda: q.LowPassPositionFilter(0.05, 0.1, DT).run(fix)),
         ("RegressionDerivative", "run(y)", lambda: q.RegressionDerivative(0.04).run(fix)),
+        ("TimedRegressionDerivative", "run(y, dt)", lambda: q.TimedRegressionDerivative().run(fix, jittered_dt)),
     ]
-    rust = rust_loops_ms({"rate": rate, "accel": accel, "fix": fix})
+    rust = rust_loops_ms({"rate": rate, "accel": accel, "fix": fix, "dt": jittered_dt})
     return [(f"{cls}.{call}", best_s(fn, number=1, repeat=5) * 1e3, rust[cls]) for cls, call, fn in cases]
 
 

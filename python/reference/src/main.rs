@@ -4,7 +4,7 @@
 //! them to the binding.
 //!
 //! `reference --bench DIR` instead times the estimators' Rust loops over the samples in
-//! `DIR/{rate,accel,fix}.f64` (raw little-endian f64, written by python/benches/bench.py), so
+//! `DIR/{rate,accel,fix,dt}.f64` (raw little-endian f64, written by python/benches/bench.py), so
 //! that the bench can set the bindings' array runs beside the crates' own loops on the same data.
 //!
 //! f32 values are written as f64 (exact), f64 values with serde_json's shortest round-trip
@@ -13,9 +13,11 @@
 use quad_sim::control::{FlightConfig, FlightController, ImuSample, SetPoints};
 use quad_sim::dynamics::{ArDrone, Input, Model};
 use quad_sim::estimators::{
-    AngleBiasKalman, AngleBiasKalmanConfig, ArDroneKalman, ArDroneKalmanConfig,
-    ComplementaryFilter, EstimatorError, HighPassGyroIntegrator, LowPassPositionFilter,
-    PositionKalman, PositionKalmanConfig, RegressionDerivative,
+    AlphaComplementaryFilter, AngleBiasKalman, AngleBiasKalmanConfig, ArDroneKalman,
+    ArDroneKalmanConfig, ComplementaryFilter, EstimatorError, HighPassGyroIntegrator, LowPass,
+    LowPassDerivative, LowPassPositionFilter, PositionComplementaryConfig,
+    PositionComplementaryFilter, PositionKalman, PositionKalmanConfig, RegressionDerivative,
+    TimedRegressionDerivative,
 };
 use quad_sim::sensors::{AllanDeviation, Gyro, GyroConfig, NoiseRng, TauGrid, identify_gyro_noise};
 use serde_json::{Value, json};
@@ -258,10 +260,11 @@ fn best_ms(mut f: impl FnMut() -> Result<f32, EstimatorError>) -> Result<f64, Es
 /// The estimators' own loops over the bench's samples (the cases of python/benches/bench.py,
 /// each result stored as the bindings store it), ms.
 fn bench(dir: &std::path::Path) -> Result<Value, Box<dyn std::error::Error>> {
-    let (rate, accel, fix) = (
+    let (rate, accel, fix, jittered_dt) = (
         read_f64(&dir.join("rate.f64"))?,
         read_f64(&dir.join("accel.f64"))?,
         read_f64(&dir.join("fix.f64"))?,
+        read_f64(&dir.join("dt.f64"))?,
     );
     let dt = 0.005;
     let mut out = vec![0.0f64; rate.len()];
@@ -302,6 +305,17 @@ fn bench(dir: &std::path::Path) -> Result<Value, Box<dyn std::error::Error>> {
             Ok(c.angle_rad())
         })?),
     );
+    let mut a = AlphaComplementaryFilter::with_sample_period(0.5, dt)?;
+    t.insert(
+        "AlphaComplementaryFilter".into(),
+        json!(best_ms(|| {
+            for i in 0..rate.len() {
+                out[i] = f64::from(a.step(rate[i], accel[i])?);
+            }
+            std::hint::black_box(&out);
+            Ok(a.angle_rad())
+        })?),
+    );
     let mut h = HighPassGyroIntegrator::with_sample_period(2.0, dt)?;
     t.insert(
         "HighPassGyroIntegrator".into(),
@@ -325,6 +339,43 @@ fn bench(dir: &std::path::Path) -> Result<Value, Box<dyn std::error::Error>> {
             Ok(p.estimate().position_m)
         })?),
     );
+    let mut pc = PositionComplementaryFilter::with_sample_period(
+        PositionComplementaryConfig::default(),
+        dt,
+    )?;
+    t.insert(
+        "PositionComplementaryFilter".into(),
+        json!(best_ms(|| {
+            for i in 0..fix.len() {
+                let e = pc.step(fix[i], accel[i])?;
+                (out[i], out2[i]) = (f64::from(e.position_m), f64::from(e.velocity_m_s));
+            }
+            std::hint::black_box((&out, &out2));
+            Ok(pc.estimate().position_m)
+        })?),
+    );
+    let mut lp = LowPass::with_sample_period(0.1, dt)?;
+    t.insert(
+        "LowPass".into(),
+        json!(best_ms(|| {
+            for i in 0..fix.len() {
+                out[i] = f64::from(lp.step(fix[i])?);
+            }
+            std::hint::black_box(&out);
+            Ok(lp.output())
+        })?),
+    );
+    let mut ld = LowPassDerivative::with_sample_period(0.1, dt)?;
+    t.insert(
+        "LowPassDerivative".into(),
+        json!(best_ms(|| {
+            for i in 0..fix.len() {
+                out[i] = f64::from(ld.step(fix[i])?);
+            }
+            std::hint::black_box(&out);
+            Ok(ld.output())
+        })?),
+    );
     let mut l = LowPassPositionFilter::with_sample_period(0.05, 0.1, dt)?;
     t.insert(
         "LowPassPositionFilter".into(),
@@ -343,6 +394,19 @@ fn bench(dir: &std::path::Path) -> Result<Value, Box<dyn std::error::Error>> {
         json!(best_ms(|| {
             for i in 0..fix.len() {
                 out[i] = r.update(fix[i])?.map_or(f64::NAN, f64::from);
+            }
+            std::hint::black_box(&out);
+            Ok(out[0] as f32)
+        })?),
+    );
+    let mut w = TimedRegressionDerivative::<3>::new();
+    t.insert(
+        "TimedRegressionDerivative".into(),
+        json!(best_ms(|| {
+            for i in 0..fix.len() {
+                out[i] = w
+                    .update(fix[i], jittered_dt[i])?
+                    .map_or(f64::NAN, f64::from);
             }
             std::hint::black_box(&out);
             Ok(out[0] as f32)

@@ -53,6 +53,20 @@ enum Attitude {
     BankKalman,
 }
 
+/// A hover over the camera's centre.
+fn hover() -> Reference {
+    let [cx, cy] = CAMERA_CENTER_M;
+    Reference::Waypoints {
+        height_m: HOVER_HEIGHT_M,
+        yaw_rad: 0.0,
+        points: vec![crate::sim::Waypoint {
+            at_s: 0.0,
+            x_m: cx,
+            y_m: cy,
+        }],
+    }
+}
+
 /// The sensors of one sample as the drag filter takes them, with the flight's attitude.
 fn drag_sample(s: &Sample, dt: f32) -> DragSample {
     drag_sample_with(s, dt, Attitude::Flown)
@@ -228,22 +242,8 @@ const OUTAGE_S: f64 = 3.0;
 /// the flight keeps its own), through which the ground velocity is the drag filter's
 /// air-relative velocity plus the held wind.
 fn wind_with_fixes(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError> {
-    let [cx, cy] = CAMERA_CENTER_M;
     let wind = [2.0, 0.0, 0.0];
-    let mut scenario = realistic(
-        "model_wind",
-        seed,
-        Reference::Waypoints {
-            height_m: HOVER_HEIGHT_M,
-            yaw_rad: 0.0,
-            points: vec![crate::sim::Waypoint {
-                at_s: 0.0,
-                x_m: cx,
-                y_m: cy,
-            }],
-        },
-        OUTAGE_START_S + OUTAGE_S + 1.0,
-    );
+    let mut scenario = realistic("model_wind", seed, hover(), OUTAGE_START_S + OUTAGE_S + 1.0);
     scenario.config.wind = WindConfig {
         constant_m_s: wind,
         ..WindConfig::default()
@@ -424,21 +424,7 @@ fn torque_attitude(
     let mut circle = Scenario::circle(SimConfig::realistic(seed), GlobalFilter::LowPass, 0.0, 1.0);
     circle.name = "model_attitude_circle".to_owned();
     circle.config.record_rate_hz = RATE_HZ;
-    let [cx, cy] = CAMERA_CENTER_M;
-    let at_rest = realistic(
-        "model_attitude_at_rest",
-        seed,
-        Reference::Waypoints {
-            height_m: HOVER_HEIGHT_M,
-            yaw_rad: 0.0,
-            points: vec![crate::sim::Waypoint {
-                at_s: 0.0,
-                x_m: cx,
-                y_m: cy,
-            }],
-        },
-        30.0,
-    );
+    let at_rest = realistic("model_attitude_at_rest", seed, hover(), 30.0);
     for (scenario, bound) in [(roll_step, 0.7), (circle, 0.7), (at_rest, 1.0)] {
         let run = fly(out, &scenario)?;
         let (kalman, comp, best, roll) = attitude_errors(&run);

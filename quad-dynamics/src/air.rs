@@ -240,20 +240,14 @@ impl AirResistance {
         v_air_body_m_s: &Vector3<f64>,
         rotor_speed_sum_rad_s: f64,
     ) -> AeroWrench {
-        let v = v_air_body_m_s;
-        let s = rotor_speed_sum_rad_s;
-        let mut force_n = Vector3::new(
-            -self.rotor_drag_x_n_s2_per_m_rad * s * v.x,
-            -self.rotor_drag_y_n_s2_per_m_rad * s * v.y,
-            0.0,
+        let (force, moment) = crate::kernel::aero(
+            self,
+            &crate::kernel::v3(v_air_body_m_s),
+            rotor_speed_sum_rad_s,
         );
-        if self.body_drag_area_m2 != 0.0 {
-            force_n -= v * (0.5 * self.air_density_kg_m3 * self.body_drag_area_m2 * v.norm());
-        }
-        let k = self.flapping_moment_n_m_s2_per_m_rad * s;
         AeroWrench {
-            force_n,
-            moment_n_m: Vector3::new(k * v.y, -k * v.x, 0.0),
+            force_n: Vector3::from(force),
+            moment_n_m: Vector3::from(moment),
         }
     }
 }

@@ -19,6 +19,7 @@ extern crate std;
 
 mod air;
 mod euler_rates;
+mod kernel;
 mod model;
 mod motor;
 mod params;

@@ -3,9 +3,10 @@
 
 use core::fmt;
 
-use nalgebra::{ComplexField, Quaternion, Vector3};
+use nalgebra::{ComplexField, Vector3};
 
 use crate::air::AirResistance;
+use crate::kernel::{self, Flat, FlatDerivative};
 use crate::params::{ArDrone, ParamsError};
 use crate::rotation::RotationError;
 use crate::rotor::{Allocation, Wrench};
@@ -321,33 +322,69 @@ impl Model {
         drive: &Drive,
         wind_earth_m_s: &Vector3<f64>,
     ) -> StateDerivative {
+        let wind = Air::of(wind_earth_m_s);
+        self.flat_derivative(&Flat::of(state), drive, &wind)
+            .derivative()
+    }
+
+    /// The body-frame equations on plain numbers (see the type's doc, and [`crate::kernel`]
+    /// for why): the operations of the vector form, in its order.
+    #[inline(always)]
+    fn flat_derivative(&self, s: &Flat, drive: &Drive, wind: &Air) -> FlatDerivative {
         let p = &self.params;
-        let mut torque = drive.wrench.torque_n_m;
-        let v = &state.velocity_body_m_s;
-        let omega = &state.angular_velocity_body_rad_s;
+        let mut torque = kernel::v3(&drive.wrench.torque_n_m);
+        let v = &s.velocity;
+        let omega = &s.rate;
+        let q = &s.attitude;
         // Gravity resolved in the body frame: R^T (0, 0, -g) (2.19 corrected).
-        let gravity_body = state.attitude.inverse() * Vector3::new(0.0, 0.0, -p.gravity_m_s2);
-        let v_air = self.air_velocity_body_m_s(state, wind_earth_m_s);
-        let mut force_body = Vector3::new(0.0, 0.0, drive.wrench.thrust_n);
+        let gravity_body = kernel::rotate_back(q, &[0.0, 0.0, -p.gravity_m_s2]);
+        // V_a = V^B - R^T W^E; exactly V^B in still air.
+        let v_air = if wind.still {
+            *v
+        } else {
+            let w = kernel::rotate_back(q, &wind.earth_m_s);
+            [v[0] - w[0], v[1] - w[1], v[2] - w[2]]
+        };
+        let mut force_body = [0.0, 0.0, drive.wrench.thrust_n];
         // Adding the zero of "no linear drag" changes no bit of the thrust (never -0): skip it.
-        if self.params.linear_drag_n_s_m.is_some() {
-            force_body += self.drag_body_n(&v_air);
+        if let Some(c) = &p.linear_drag_n_s_m {
+            // -diag(c) V_a
+            let drag = [-(c.x * v_air[0]), -(c.y * v_air[1]), -(c.z * v_air[2])];
+            for (f, d) in force_body.iter_mut().zip(drag) {
+                *f += d;
+            }
         }
         if self.air_active {
-            let aero = self.air.wrench_body(&v_air, drive.rotor_speed_sum_rad_s);
-            force_body += aero.force_n;
-            torque += aero.moment_n_m;
+            let (force, moment) = kernel::aero(&self.air, &v_air, drive.rotor_speed_sum_rad_s);
+            for i in 0..3 {
+                force_body[i] += force[i];
+                torque[i] += moment[i];
+            }
         }
         // 2.14: m (dV/dt + Omega x V) = f.
-        let acceleration_body_m_s2 = force_body / p.mass_kg + gravity_body - omega.cross(v);
-        let q = state.attitude.into_inner();
-        let attitude_rate = q * Quaternion::from_imag(*omega) * 0.5;
-        StateDerivative {
-            velocity_earth_m_s: state.attitude * v,
-            acceleration_body_m_s2,
-            attitude_rate,
-            angular_acceleration_body_rad_s2: self.angular_acceleration(omega, &torque),
-            motor_acceleration_rad_s2: drive.motor_acceleration_rad_s2,
+        let coriolis = kernel::cross(omega, v);
+        let mut acceleration = [0.0; 3];
+        for i in 0..3 {
+            acceleration[i] = force_body[i] / p.mass_kg + gravity_body[i] - coriolis[i];
+        }
+        // 2.15: I^-1 (tau - Omega x I Omega).
+        let inertia = kernel::v3(&p.inertia_kg_m2);
+        let h = [
+            inertia[0] * omega[0],
+            inertia[1] * omega[1],
+            inertia[2] * omega[2],
+        ];
+        let gyroscopic = kernel::cross(omega, &h);
+        let mut angular_acceleration = [0.0; 3];
+        for i in 0..3 {
+            angular_acceleration[i] = (torque[i] - gyroscopic[i]) / inertia[i];
+        }
+        FlatDerivative {
+            velocity_earth: kernel::rotate(q, v),
+            acceleration,
+            attitude_rate: kernel::attitude_rate(q, omega),
+            angular_acceleration,
+            motor_acceleration: drive.motor_acceleration_rad_s2,
         }
     }
 
@@ -490,33 +527,36 @@ impl Model {
         if !state.motor_speed_rad_s.iter().all(|x| x.is_finite()) {
             return Err(StepError::NonFiniteState);
         }
-        let wind = wind_earth_m_s;
+        let wind = Air::of(wind_earth_m_s);
         // Without a motor lag (or under a wrench) the rotors' drive is the same at every stage:
         // evaluate it once (the same numbers, bit for bit).
         let lagged = matches!(input, Input::MotorSpeedRadS(_))
             && self.params.motor_time_constant_s.is_some();
         let fixed = self.drive(state, input);
-        let stage = |s: &State| {
+        // The stages' drive: the fixed one, or with a motor lag the stage's own.
+        let stage = |s: &Flat| {
             if lagged {
-                self.derivative_driven(s, &self.drive(s, input), wind)
+                self.drive(&s.state(), input)
             } else {
-                self.derivative_driven(s, &fixed, wind)
+                fixed
             }
         };
-        let k1 = self.derivative_driven(state, &fixed, wind);
-        let s2 = state.advanced(&k1, 0.5 * dt);
-        let k2 = stage(&s2);
-        let s3 = state.advanced(&k2, 0.5 * dt);
-        let k3 = stage(&s3);
-        let s4 = state.advanced(&k3, dt);
-        let k4 = stage(&s4);
-        let k = rk4_weighted(&k1, &k2, &k3, &k4);
-        let mut next = state.advanced(&k, dt);
+        let s1 = Flat::of(state);
+        let k1 = self.flat_derivative(&s1, &fixed, &wind);
+        let s2 = s1.advanced(&k1, 0.5 * dt);
+        let k2 = self.flat_derivative(&s2, &stage(&s2), &wind);
+        let s3 = s1.advanced(&k2, 0.5 * dt);
+        let k3 = self.flat_derivative(&s3, &stage(&s3), &wind);
+        let s4 = s1.advanced(&k3, dt);
+        let k4 = self.flat_derivative(&s4, &stage(&s4), &wind);
+        let k = FlatDerivative::rk4_weighted(&k1, &k2, &k3, &k4);
+        let mut next = s1.advanced(&k, dt);
         if self.params.motor_time_constant_s.is_none()
             && let Input::MotorSpeedRadS(w) = input
         {
-            next.motor_speed_rad_s = *w;
+            next.motor = *w;
         }
+        let next = next.state();
         if next.is_finite() {
             Ok(next)
         } else if !state.is_finite() {
@@ -527,47 +567,30 @@ impl Model {
     }
 }
 
+/// The wind of a step as the kernel takes it, and whether it is still air (then the
+/// air-relative velocity is the body velocity itself, as [`Model::air_velocity_body_m_s`]).
+struct Air {
+    earth_m_s: kernel::V3,
+    still: bool,
+}
+
+impl Air {
+    #[inline(always)]
+    fn of(wind_earth_m_s: &Vector3<f64>) -> Self {
+        Self {
+            earth_m_s: kernel::v3(wind_earth_m_s),
+            still: *wind_earth_m_s == Vector3::zeros(),
+        }
+    }
+}
+
 /// The rotors' contribution to the equations of motion in one state.
+#[derive(Clone, Copy)]
 struct Drive {
     wrench: Wrench<f64>,
     rotor_speed_sum_rad_s: f64,
     motor_acceleration_rad_s2: [f64; 4],
 }
 
-/// The RK4 slope `(k1 + 2 k2 + 2 k3 + k4) / 6`.
-fn rk4_weighted(
-    k1: &StateDerivative,
-    k2: &StateDerivative,
-    k3: &StateDerivative,
-    k4: &StateDerivative,
-) -> StateDerivative {
-    let w = |a: f64, b: f64, c: f64, d: f64| (a + 2.0 * b + 2.0 * c + d) / 6.0;
-    let mut motor = [0.0; 4];
-    for (i, m) in motor.iter_mut().enumerate() {
-        *m = w(
-            k1.motor_acceleration_rad_s2[i],
-            k2.motor_acceleration_rad_s2[i],
-            k3.motor_acceleration_rad_s2[i],
-            k4.motor_acceleration_rad_s2[i],
-        );
-    }
-    StateDerivative {
-        velocity_earth_m_s: (k1.velocity_earth_m_s
-            + (k2.velocity_earth_m_s + k3.velocity_earth_m_s) * 2.0
-            + k4.velocity_earth_m_s)
-            / 6.0,
-        acceleration_body_m_s2: (k1.acceleration_body_m_s2
-            + (k2.acceleration_body_m_s2 + k3.acceleration_body_m_s2) * 2.0
-            + k4.acceleration_body_m_s2)
-            / 6.0,
-        attitude_rate: (k1.attitude_rate
-            + (k2.attitude_rate + k3.attitude_rate) * 2.0
-            + k4.attitude_rate)
-            / 6.0,
-        angular_acceleration_body_rad_s2: (k1.angular_acceleration_body_rad_s2
-            + (k2.angular_acceleration_body_rad_s2 + k3.angular_acceleration_body_rad_s2) * 2.0
-            + k4.angular_acceleration_body_rad_s2)
-            / 6.0,
-        motor_acceleration_rad_s2: motor,
-    }
-}
+#[cfg(test)]
+mod tests;

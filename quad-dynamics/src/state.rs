@@ -3,6 +3,7 @@
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
+use crate::kernel::{Flat, FlatDerivative};
 use crate::motor::MotorMapError;
 use crate::params::ArDrone;
 use crate::rotation::EulerAngles;
@@ -85,16 +86,22 @@ impl State {
     }
 
     /// True when every component is finite (and the quaternion is not degenerate).
+    #[inline]
     pub fn is_finite(&self) -> bool {
-        // `x * 0` is 0 for a finite x and NaN for NaN or infinity, so the sum is 0 exactly
-        // when every component is finite (no overflow: it adds zeros). One branch, not 17.
-        let zero = |v: &[f64]| v.iter().fold(0.0, |acc, x| acc + x * 0.0);
-        zero(self.position_m.as_slice())
-            + zero(self.velocity_body_m_s.as_slice())
-            + zero(self.attitude.coords.as_slice())
-            + zero(self.angular_velocity_body_rad_s.as_slice())
-            + zero(&self.motor_speed_rad_s)
-            == 0.0
+        // A number is NaN or infinite exactly when its exponent bits are all ones. Or-ing the
+        // "all ones" tests of the 17 components is integer work without a dependency chain
+        // through floating-point adds (a sum of `x * 0` waits on every add in turn), and one
+        // branch at the end.
+        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+        let bad = |v: &[f64]| {
+            v.iter()
+                .fold(false, |acc, x| acc | (x.to_bits() & EXPONENT == EXPONENT))
+        };
+        !(bad(self.position_m.as_slice())
+            | bad(self.velocity_body_m_s.as_slice())
+            | bad(self.attitude.coords.as_slice())
+            | bad(self.angular_velocity_body_rad_s.as_slice())
+            | bad(&self.motor_speed_rad_s))
     }
 
     /// The state advanced by `h` times a derivative, `x + h x_dot`, with the quaternion
@@ -112,20 +119,7 @@ impl State {
     /// assert_relative_eq!(s1.velocity_body_m_s.z, -0.981, epsilon = 1e-12);
     /// ```
     pub fn advanced(&self, d: &StateDerivative, h: f64) -> Self {
-        let mut motor = self.motor_speed_rad_s;
-        for (m, dm) in motor.iter_mut().zip(d.motor_acceleration_rad_s2.iter()) {
-            *m += h * dm;
-        }
-        Self {
-            position_m: self.position_m + d.velocity_earth_m_s * h,
-            velocity_body_m_s: self.velocity_body_m_s + d.acceleration_body_m_s2 * h,
-            attitude: UnitQuaternion::new_normalize(
-                self.attitude.into_inner() + d.attitude_rate * h,
-            ),
-            angular_velocity_body_rad_s: self.angular_velocity_body_rad_s
-                + d.angular_acceleration_body_rad_s2 * h,
-            motor_speed_rad_s: motor,
-        }
+        Flat::of(self).advanced(&FlatDerivative::of(d), h).state()
     }
 
     /// The same state in the earth-frame form of equations 3.1/3.2.

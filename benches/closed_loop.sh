@@ -39,6 +39,18 @@ for bench, what in [
     ns = mean_ns("closed_loop", bench)
     sim_s = elements("closed_loop", bench)
     print(f"| {what} | {sim_s / (ns * 1e-9):.0f} scenario s per wall s ({sim_s} s, pre-roll not counted, in {ns / 1e6:.2f} ms) |")
+threads = len(__import__("os").sched_getaffinity(0))
+mc = {}
+for bench in ["thesis_batches_all_cores", "thesis_batches_one_thread"]:
+    mc[bench] = (mean_ns("monte_carlo", bench), elements("monte_carlo", bench))
+for bench, what in [
+    ("thesis_batches_all_cores", f"Monte Carlo, the thesis' batches (per seed a 10 s hover and a circle lap, drag, recording at 20 Hz), 16 seeds, all {threads} cores"),
+    ("thesis_batches_one_thread", "Monte Carlo, the same batches on one thread"),
+]:
+    ns, sim_s = mc[bench]
+    print(f"| {what} | {sim_s / (ns * 1e-9):.0f} scenario s per wall s ({sim_s} s, pre-roll not counted, in {ns / 1e6:.1f} ms) |")
+one, all_ = mc["thesis_batches_one_thread"][0], mc["thesis_batches_all_cores"][0]
+print(f"| Monte Carlo on all cores: speed-up over one thread, and per core of the ideal | {one / all_:.2f}, {one / all_ / threads * 100:.0f} % |")
 for bench, what in [
     ("step", "`FlightController::step` in the simulator's configuration"),
     ("step_with_fix", "`FlightController::step` when a camera fix arrives (global loop)"),

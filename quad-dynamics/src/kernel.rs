@@ -59,6 +59,16 @@ fn quaternion_product(a: &Q4, b: &Q4) -> Q4 {
     [i, j, k, w]
 }
 
+/// True when one of `v` is NaN or infinite: its exponent bits are all ones. Or-ing the tests
+/// is integer work with one branch at the end, without the dependency chain of a
+/// floating-point sum of `x * 0`.
+#[inline(always)]
+pub(crate) fn bad(v: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    v.iter()
+        .fold(false, |acc, x| acc | (x.to_bits() & EXPONENT == EXPONENT))
+}
+
 /// A [`State`] as plain numbers.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Flat {
@@ -122,6 +132,26 @@ impl Flat {
             angular_velocity_body_rad_s: vector(&self.rate),
             motor_speed_rad_s: self.motor,
         }
+    }
+
+    /// Into `s`, field by field (no copy of a whole [`State`] through memory).
+    #[inline(always)]
+    pub(crate) fn write_to(&self, s: &mut State) {
+        s.position_m = vector(&self.position);
+        s.velocity_body_m_s = vector(&self.velocity);
+        s.attitude = UnitQuaternion::new_unchecked(quaternion(&self.attitude));
+        s.angular_velocity_body_rad_s = vector(&self.rate);
+        s.motor_speed_rad_s = self.motor;
+    }
+
+    /// [`State::is_finite`] of [`Flat::state`].
+    #[inline(always)]
+    pub(crate) fn is_finite(&self) -> bool {
+        !(bad(&self.position)
+            | bad(&self.velocity)
+            | bad(&self.attitude)
+            | bad(&self.rate)
+            | bad(&self.motor))
     }
 
     /// `x + h x_dot` with the quaternion renormalised ([`State::advanced`]): nalgebra's

@@ -509,6 +509,38 @@ impl Model {
         wind_earth_m_s: &Vector3<f64>,
         dt: f64,
     ) -> Result<State, StepError> {
+        let mut next = *state;
+        self.advance_in_wind(&mut next, input, wind_earth_m_s, dt)?;
+        Ok(next)
+    }
+
+    /// [`Model::step_in_wind`] in place: `state` becomes the state one RK4 step later (the same
+    /// numbers), for a simulator that keeps its state in one place instead of copying it out
+    /// of a result at every tick.
+    ///
+    /// # Errors
+    /// As [`Model::step_in_wind`]; `state` is then unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use nalgebra::Vector3;
+    /// use quad_dynamics::{ArDrone, Input, Model};
+    /// let m = Model::new(ArDrone::thesis()).unwrap();
+    /// let s = m.hover_state();
+    /// let u = Input::MotorSpeedRadS([3100.0; 4]);
+    /// let mut t = s;
+    /// m.advance_in_wind(&mut t, &u, &Vector3::zeros(), 1e-3).unwrap();
+    /// assert_eq!(Ok(t), m.step(&s, &u, 1e-3));
+    /// assert!(m.advance_in_wind(&mut t, &u, &Vector3::zeros(), -1.0).is_err());
+    /// assert_eq!(Ok(t), m.step(&s, &u, 1e-3));
+    /// ```
+    pub fn advance_in_wind(
+        &self,
+        state: &mut State,
+        input: &Input,
+        wind_earth_m_s: &Vector3<f64>,
+        dt: f64,
+    ) -> Result<(), StepError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::TimeStep);
         }
@@ -556,9 +588,9 @@ impl Model {
         {
             next.motor = *w;
         }
-        let next = next.state();
         if next.is_finite() {
-            Ok(next)
+            next.write_to(state);
+            Ok(())
         } else if !state.is_finite() {
             Err(StepError::NonFiniteState)
         } else {

@@ -3,7 +3,7 @@
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-use crate::kernel::{Flat, FlatDerivative};
+use crate::kernel::{Flat, FlatDerivative, bad};
 use crate::motor::MotorMapError;
 use crate::params::ArDrone;
 use crate::rotation::EulerAngles;
@@ -88,15 +88,6 @@ impl State {
     /// True when every component is finite (and the quaternion is not degenerate).
     #[inline]
     pub fn is_finite(&self) -> bool {
-        // A number is NaN or infinite exactly when its exponent bits are all ones. Or-ing the
-        // "all ones" tests of the 17 components is integer work without a dependency chain
-        // through floating-point adds (a sum of `x * 0` waits on every add in turn), and one
-        // branch at the end.
-        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-        let bad = |v: &[f64]| {
-            v.iter()
-                .fold(false, |acc, x| acc | (x.to_bits() & EXPONENT == EXPONENT))
-        };
         !(bad(self.position_m.as_slice())
             | bad(self.velocity_body_m_s.as_slice())
             | bad(self.attitude.coords.as_slice())

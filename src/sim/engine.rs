@@ -488,15 +488,13 @@ impl Simulator {
             self.samples.push(s);
         }
         if !self.at_rest {
-            match self
-                .model
-                .step_in_wind(&self.state, &self.input, &self.wind_m_s, self.dt_s)
+            // In place: the state is not copied out of a result at every tick.
+            if let Err(e) =
+                self.model
+                    .advance_in_wind(&mut self.state, &self.input, &self.wind_m_s, self.dt_s)
             {
-                Ok(next) => self.state = next,
-                Err(e) => {
-                    self.diverge("state", DivergenceReason::NonFinite, e.to_string());
-                    return;
-                }
+                self.diverge("state", DivergenceReason::NonFinite, e.to_string());
+                return;
             }
             if self.in_preroll() && self.state.position_m.z < 0.0 {
                 self.ground_contact();

@@ -248,6 +248,10 @@ fn step_is_the_vector_form_bit_for_bit() {
             let (state, input, wind) = case(&mut rng, m);
             let expected = reference_step(m, &state, &input, &wind, 1e-3);
             let got = m.step_in_wind(&state, &input, &wind, 1e-3).unwrap();
+            let mut in_place = state;
+            m.advance_in_wind(&mut in_place, &input, &wind, 1e-3)
+                .unwrap();
+            assert_eq!(state_bits(&in_place), state_bits(&got), "case {k}");
             assert_eq!(
                 state_bits(&got),
                 state_bits(&expected),
@@ -332,6 +336,20 @@ fn non_finite_cases_fail_as_before() {
     let mut t = s;
     t.angular_velocity_body_rad_s.x = 1e300;
     assert_eq!(m.step(&t, &u, 1e-3), Err(StepError::Diverged));
+    // In place: the state is left as it was on every error.
+    let before = t;
+    assert_eq!(
+        m.advance_in_wind(&mut t, &u, &Vector3::zeros(), 1e-3),
+        Err(StepError::Diverged)
+    );
+    assert_eq!(state_bits(&t), state_bits(&before));
+    let mut n = s;
+    n.position_m.z = f64::NAN;
+    assert_eq!(
+        m.advance_in_wind(&mut n, &u, &Vector3::zeros(), 1e-3),
+        Err(StepError::NonFiniteState)
+    );
+    assert!(n.position_m.z.is_nan() && n.position_m.x == s.position_m.x);
 }
 
 #[test]

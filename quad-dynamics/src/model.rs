@@ -323,14 +323,27 @@ impl Model {
         wind_earth_m_s: &Vector3<f64>,
     ) -> StateDerivative {
         let wind = Air::of(wind_earth_m_s);
-        self.flat_derivative(&Flat::of(state), drive, &wind)
-            .derivative()
+        let s = Flat::of(state);
+        match (self.air_active, wind.still) {
+            (true, true) => self.flat_derivative::<true, true>(&s, drive, &wind),
+            (true, false) => self.flat_derivative::<true, false>(&s, drive, &wind),
+            (false, true) => self.flat_derivative::<false, true>(&s, drive, &wind),
+            (false, false) => self.flat_derivative::<false, false>(&s, drive, &wind),
+        }
+        .derivative()
     }
 
     /// The body-frame equations on plain numbers (see the type's doc, and [`crate::kernel`]
-    /// for why): the operations of the vector form, in its order.
+    /// for why): the operations of the vector form, in its order. `AIR` is
+    /// `self.air_active`, `STILL` is `wind.still`: fixed for a whole step, so each combination
+    /// is compiled without the branches.
     #[inline(always)]
-    fn flat_derivative(&self, s: &Flat, drive: &Drive, wind: &Air) -> FlatDerivative {
+    fn flat_derivative<const AIR: bool, const STILL: bool>(
+        &self,
+        s: &Flat,
+        drive: &Drive,
+        wind: &Air,
+    ) -> FlatDerivative {
         let p = &self.params;
         let mut torque = kernel::v3(&drive.wrench.torque_n_m);
         let v = &s.velocity;
@@ -339,7 +352,7 @@ impl Model {
         // Gravity resolved in the body frame: R^T (0, 0, -g) (2.19 corrected).
         let gravity_body = kernel::rotate_back(q, &[0.0, 0.0, -p.gravity_m_s2]);
         // V_a = V^B - R^T W^E; exactly V^B in still air.
-        let v_air = if wind.still {
+        let v_air = if STILL {
             *v
         } else {
             let w = kernel::rotate_back(q, &wind.earth_m_s);
@@ -354,7 +367,7 @@ impl Model {
                 *f += d;
             }
         }
-        if self.air_active {
+        if AIR {
             let (force, moment) = kernel::aero(&self.air, &v_air, drive.rotor_speed_sum_rad_s);
             for i in 0..3 {
                 force_body[i] += force[i];
@@ -565,29 +578,17 @@ impl Model {
         let lagged = matches!(input, Input::MotorSpeedRadS(_))
             && self.params.motor_time_constant_s.is_some();
         let fixed = self.drive(state, input);
-        // The stages' drive: the fixed one, or with a motor lag the stage's own.
-        let stage = |s: &Flat| {
-            if lagged {
-                self.drive(&s.state(), input)
-            } else {
-                fixed
-            }
-        };
         let s1 = Flat::of(state);
-        let k1 = self.flat_derivative(&s1, &fixed, &wind);
-        let s2 = s1.advanced(&k1, 0.5 * dt);
-        let k2 = self.flat_derivative(&s2, &stage(&s2), &wind);
-        let s3 = s1.advanced(&k2, 0.5 * dt);
-        let k3 = self.flat_derivative(&s3, &stage(&s3), &wind);
-        let s4 = s1.advanced(&k3, dt);
-        let k4 = self.flat_derivative(&s4, &stage(&s4), &wind);
-        let k = FlatDerivative::rk4_weighted(&k1, &k2, &k3, &k4);
-        let mut next = s1.advanced(&k, dt);
-        if self.params.motor_time_constant_s.is_none()
-            && let Input::MotorSpeedRadS(w) = input
-        {
-            next.motor = *w;
-        }
+        let next = match (lagged, self.air_active, wind.still) {
+            (false, true, true) => self.rk4::<false, true, true>(&s1, input, &fixed, &wind, dt),
+            (false, true, false) => self.rk4::<false, true, false>(&s1, input, &fixed, &wind, dt),
+            (false, false, true) => self.rk4::<false, false, true>(&s1, input, &fixed, &wind, dt),
+            (false, false, false) => self.rk4::<false, false, false>(&s1, input, &fixed, &wind, dt),
+            (true, true, true) => self.rk4::<true, true, true>(&s1, input, &fixed, &wind, dt),
+            (true, true, false) => self.rk4::<true, true, false>(&s1, input, &fixed, &wind, dt),
+            (true, false, true) => self.rk4::<true, false, true>(&s1, input, &fixed, &wind, dt),
+            (true, false, false) => self.rk4::<true, false, false>(&s1, input, &fixed, &wind, dt),
+        };
         if next.is_finite() {
             next.write_to(state);
             Ok(())
@@ -596,6 +597,42 @@ impl Model {
         } else {
             Err(StepError::Diverged)
         }
+    }
+
+    /// The four RK4 stages from `s1` and the weighted step, for one combination of motor lag
+    /// (`LAGGED`: the stages' drive is their own, else `fixed`), air resistance and still air.
+    #[inline(always)]
+    fn rk4<const LAGGED: bool, const AIR: bool, const STILL: bool>(
+        &self,
+        s1: &Flat,
+        input: &Input,
+        fixed: &Drive,
+        wind: &Air,
+        dt: f64,
+    ) -> Flat {
+        let stage = |s: &Flat| {
+            if LAGGED {
+                self.drive(&s.state(), input)
+            } else {
+                *fixed
+            }
+        };
+        let k1 = self.flat_derivative::<AIR, STILL>(s1, fixed, wind);
+        let s2 = s1.advanced(&k1, 0.5 * dt);
+        let k2 = self.flat_derivative::<AIR, STILL>(&s2, &stage(&s2), wind);
+        let s3 = s1.advanced(&k2, 0.5 * dt);
+        let k3 = self.flat_derivative::<AIR, STILL>(&s3, &stage(&s3), wind);
+        let s4 = s1.advanced(&k3, dt);
+        let k4 = self.flat_derivative::<AIR, STILL>(&s4, &stage(&s4), wind);
+        let k = FlatDerivative::rk4_weighted(&k1, &k2, &k3, &k4);
+        let mut next = s1.advanced(&k, dt);
+        if !LAGGED
+            && self.params.motor_time_constant_s.is_none()
+            && let Input::MotorSpeedRadS(w) = input
+        {
+            next.motor = *w;
+        }
+        next
     }
 }
 

@@ -188,7 +188,9 @@ fn number(rng: &mut Pcg64, scale: f64) -> f64 {
     }
 }
 
-fn models() -> [Model; 5] {
+/// Every branch of the step: air resistance on and off, body and linear drag, motor lag with
+/// and without air resistance.
+fn models() -> [Model; 6] {
     let base = ArDrone::thesis();
     let plain = Model::new(base).unwrap();
     let air = AirResistance::ar_drone_estimate();
@@ -206,14 +208,13 @@ fn models() -> [Model; 5] {
     .unwrap()
     .with_air_resistance(air)
     .unwrap();
-    let lagged = Model::new(ArDrone {
+    let lagged_plain = Model::new(ArDrone {
         motor_time_constant_s: Some(0.02),
         ..base
     })
-    .unwrap()
-    .with_air_resistance(air)
     .unwrap();
-    [plain, drag, body, linear, lagged]
+    let lagged = lagged_plain.with_air_resistance(air).unwrap();
+    [plain, drag, body, linear, lagged_plain, lagged]
 }
 
 fn case(rng: &mut Pcg64, m: &Model) -> (State, Input, Vector3<f64>) {

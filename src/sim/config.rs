@@ -202,8 +202,9 @@ pub struct SimConfig {
     /// and its columns are NaN when it is off.
     pub filter_bank: bool,
     /// The position controller ([`PositionControl::Cascaded`] by default). The feed-forward
-    /// and geometric ones fly in perfect mode only: the FlightController does not offer them
-    /// yet.
+    /// cascade flies in every mode (in realistic and observe mode through
+    /// `FlightController::track`); the geometric controller in perfect mode only, since the
+    /// FlightController does not offer it yet.
     pub position_control: PositionControl,
     /// Divergence limits.
     pub limits: DivergenceLimits,
@@ -267,11 +268,11 @@ impl SimConfig {
     /// assert!(matches!(e, ConfigError::NonPhysical { ref field, .. } if field == "config.plant_rate_hz"));
     /// ```
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.position_control != PositionControl::Cascaded && self.mode != Mode::Perfect {
+        if self.position_control == PositionControl::Geometric && self.mode != Mode::Perfect {
             return Err(ConfigError::NonPhysical {
                 field: "config.position_control".to_owned(),
                 value: f64::NAN,
-                expected: "\"cascaded\" outside perfect mode (the FlightController flies only the cascade)",
+                expected: "\"cascaded\" or \"feed_forward\" outside perfect mode (the FlightController flies the cascade, with feed-forward through FlightController::track)",
             });
         }
         check_range(

@@ -1,11 +1,13 @@
 //! Issue 18 in the simulator: the feed-forward and geometric controllers against the cascade
-//! on the square, the figure eight and the thesis circle (perfect mode).
+//! on the square, the figure eight and the thesis circle (perfect mode), and the two cascades
+//! through the FlightController on the square and the circle (realistic mode).
 
 use quad_sim::sim::{Outcome, trajectory_tracking};
 
 /// Every run flies to its end, and every claim holds: the feed-forward and geometric runs
 /// track within 5 cm RMS and at most half the cascade's error on the square and the figure
-/// eight.
+/// eight in perfect mode; in realistic mode the feed-forward cascade at most half the
+/// cascade's error on the square and within 10 cm on the circle.
 #[test]
 fn feed_forward_and_geometric_track_within_the_claims() {
     let out = trajectory_tracking().expect("scenarios set up");

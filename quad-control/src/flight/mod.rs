@@ -25,6 +25,8 @@ use supervisor::{Command, Freshness, Mode, Plan, Supervisor};
 
 use crate::local::LocalSetpoint;
 use crate::mixer::ChannelLimits;
+use crate::trajectory::TrajectorySample;
+use crate::util::all_finite;
 
 /// The per-sample flight controller: estimators, the supervisor, the global and local loops,
 /// and the motor map.
@@ -73,6 +75,10 @@ pub struct FlightController {
     /// What the motors were last commanded, with the limits and set points of that step.
     command: Command,
     rejected: u32,
+    /// The trajectory sample of [`FlightController::track`], and whether the next step
+    /// tracks it (a flag beside the sample, so that a step does not move the sample itself).
+    tracking: TrajectorySample,
+    tracking_given: bool,
 }
 
 impl FlightController {
@@ -91,6 +97,8 @@ impl FlightController {
             dt_max_s: config.dt_max_s,
             command: Command::OFF,
             rejected: 0,
+            tracking: TrajectorySample::default(),
+            tracking_given: false,
         })
     }
 
@@ -102,6 +110,7 @@ impl FlightController {
         self.supervisor.clear_faults();
         self.estimation.reset();
         self.rejected = 0;
+        self.tracking = TrajectorySample::default();
     }
 
     /// Stops the motors now (emergency), whatever the mode; estimators keep running. The next
@@ -200,10 +209,46 @@ impl FlightController {
         self.supervisor.mode = Mode::MotorsOff { latched };
         self.command = Command::OFF;
         self.loops.reset();
+        self.tracking_given = false;
+    }
+
+    /// A moving reference for the next step only (accepted or rejected, the step consumes
+    /// it; give one with every sample, as the set points): with a position set point in
+    /// flight, the global loop tracks `reference`'s x and y position, velocity and
+    /// acceleration with feed-forward ([`crate::GlobalController::track`]) instead of holding
+    /// [`SetPoints::position_m`] still, which then only says that the position loop is on.
+    /// Height and yaw still come from the [`SetPoints`]. Without a call, the step is the
+    /// thesis' cascade.
+    ///
+    /// # Errors
+    /// [`FlightError::NonFiniteSetPoint`] for a NaN or infinite x or y position, velocity or
+    /// acceleration; nothing changed.
+    ///
+    /// # Example
+    /// ```
+    /// use quad_control::{FlightConfig, FlightController, TrajectorySample};
+    /// let mut fc = FlightController::new(FlightConfig::ardrone()).unwrap();
+    /// let r = TrajectorySample { position_m: [1.0, 0.0, 1.0], velocity_m_s: [0.5, 0.0, 0.0],
+    ///                            ..TrajectorySample::default() };
+    /// assert!(fc.track(&r).is_ok());
+    /// let bad = TrajectorySample { velocity_m_s: [f32::NAN, 0.0, 0.0], ..r };
+    /// assert!(fc.track(&bad).is_err());
+    /// ```
+    pub fn track(&mut self, reference: &TrajectorySample) -> Result<(), FlightError> {
+        let [x, y, _] = reference.position_m;
+        let [vx, vy, _] = reference.velocity_m_s;
+        let [ax, ay, _] = reference.acceleration_m_s2;
+        if !all_finite(&[x, y, vx, vy, ax, ay]) {
+            return Err(FlightError::NonFiniteSetPoint);
+        }
+        self.tracking = *reference;
+        self.tracking_given = true;
+        Ok(())
     }
 
     /// One sample: checks, estimators, supervisor, loops, motor map. `fix` is a position fix
-    /// that arrived with this sample, if any.
+    /// that arrived with this sample, if any; a reference given with
+    /// [`FlightController::track`] since the last step is flown, and consumed.
     ///
     /// # Errors
     /// [`Rejected`] (a sample value, dt or set point out of its documented range): nothing
@@ -220,6 +265,7 @@ impl FlightController {
         setpoints: &SetPoints,
         fix: Option<&PositionFix>,
     ) -> Result<FlightOutput, Rejected> {
+        let tracking = core::mem::replace(&mut self.tracking_given, false);
         // Every check first: a refused sample changes nothing but the rejection count.
         let plausible = match io::check_sample(sample, setpoints, fix, self.dt_min_s, self.dt_max_s)
         {
@@ -247,10 +293,15 @@ impl FlightController {
                 position_dt_s,
                 thrust,
             } => {
-                let out = match self
-                    .loops
-                    .fly(&flown, None, est, position_dt_s, dt, k, thrust)
-                {
+                let out = match self.loops.fly(
+                    &flown,
+                    tracking.then_some(&self.tracking),
+                    est,
+                    position_dt_s,
+                    dt,
+                    k,
+                    thrust,
+                ) {
                     Ok(out) => out,
                     Err(error) => return Err(self.rejection(error)),
                 };

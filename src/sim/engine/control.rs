@@ -208,6 +208,11 @@ impl Simulator {
                     yaw_rad: sp.yaw_rad as f32,
                     position_m: sp.position_m.map(|p| p.map(|v| v as f32)),
                 };
+                if let Some(r) = &reference {
+                    // The feed-forward cascade: the reference's derivatives for this step.
+                    fc.track(r)
+                        .map_err(|e| ("FlightController::track", e.to_string()))?;
+                }
                 let stepped = if delivered {
                     fc.step(&sample, &setpoints, fix.as_ref())
                 } else {

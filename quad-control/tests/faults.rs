@@ -1,10 +1,10 @@
 //! The fault handling of the FlightController (issue 20), each path in closed loop with the
 //! quad-dynamics plant and ideal sensors, the fault injected into the sample (or into a motor):
 //! the innovation gates of the altimeter and the camera and their re-acquisition, the stale
-//! height and position, the motor that cannot deliver.
+//! height and position, the motor that cannot deliver, a wrong `dt`.
 
 use quad_control::{
-    FlightConfig, FlightController, FlightMode, FlightOutput, PositionFix, SetPoints,
+    FlightConfig, FlightController, FlightError, FlightMode, FlightOutput, PositionFix, SetPoints,
 };
 
 mod common;
@@ -280,4 +280,62 @@ fn a_lost_motor_is_detected_and_stops_the_motors_near_the_ground() {
     assert!(t < 0.5, "detected after {t} s");
     // Latched: no take-off before the height set point has been <= 0.
     assert_eq!(run(&mut fc, &mut sim, &sp, 0.5).mode, FlightMode::MotorsOff);
+}
+
+/// The roll estimate's error against the plant after a burst of 10 samples that report 50 ms
+/// while they come every 5 ms, in a hover turning toward a 0.1 rad roll set point, with
+/// `config`; and whether every sample of the burst was refused.
+fn roll_error_after_a_burst_of_50_ms_samples(config: FlightConfig) -> (f32, bool) {
+    let mut fc = FlightController::new(config).unwrap();
+    let mut sim = Sim::on_ground();
+    let sp = SetPoints {
+        height_m: 1.0,
+        ..SetPoints::default()
+    };
+    run(&mut fc, &mut sim, &sp, 8.0);
+    let roll = SetPoints {
+        roll_rad: 0.1,
+        ..sp
+    };
+    run(&mut fc, &mut sim, &roll, 0.05);
+    let mut refused = true;
+    for _ in 0..10 {
+        let mut s = sim.sense();
+        s.dt_s = 0.05;
+        let out = match fc.step(&s, &roll, None) {
+            Ok(out) => {
+                refused = false;
+                out
+            }
+            Err(r) => {
+                assert_eq!(r.error, FlightError::DtOutOfRange);
+                r.output
+            }
+        };
+        sim.advance(&out);
+    }
+    let out = run(&mut fc, &mut sim, &roll, DT);
+    let truth = sim.state.euler().roll as f32;
+    ((out.estimate.roll_rad - truth).abs(), refused)
+}
+
+/// Samples reporting 50 ms while they come every 5 ms (the navboard fault of issue 20) are
+/// refused by the default `dt_max_s` (20 ms), so the gyro is not integrated over time that did
+/// not pass: the roll estimate misses only the burst's own rotation. Accepted (the former
+/// 100 ms limit), each sample's rotation is counted ten times, and the high-pass estimate
+/// carries that error for its 2 s time constant.
+#[test]
+fn samples_reporting_50_ms_are_refused_and_do_not_corrupt_the_attitude() {
+    let (error, refused) = roll_error_after_a_burst_of_50_ms_samples(FlightConfig::ardrone());
+    assert!(refused, "the default dt_max_s refuses 50 ms");
+    let mut accepting = FlightConfig::ardrone();
+    accepting.dt_max_s = 0.1;
+    let (accepted_error, refused) = roll_error_after_a_burst_of_50_ms_samples(accepting);
+    assert!(!refused);
+    eprintln!("roll estimate error: refused {error} rad, accepted {accepted_error} rad");
+    assert!(error < 0.05, "{error}");
+    assert!(
+        accepted_error > 3.0 * error,
+        "{accepted_error} against {error}"
+    );
 }

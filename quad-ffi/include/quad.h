@@ -329,8 +329,9 @@ typedef struct quad_config {
      */
     float dt_min_s;
     /**
-     * Largest accepted `dt_s`, s (default 0.1). A longer gap (first sample after a pause,
-     * recalibration) is rejected.
+     * Largest accepted `dt_s`, s (default 0.02: 4 navboard periods). A longer gap (first
+     * sample after a pause, recalibration, a wrong `dt`) is rejected: the gyro is not
+     * integrated over time that may not have passed.
      */
     float dt_max_s;
     /**

@@ -112,8 +112,9 @@ pub struct QuadConfig {
     pub height_period_s: f32,
     /// Smallest accepted `dt_s`, s, > 0 (default 1e-4). A smaller one (0 included) is rejected.
     pub dt_min_s: f32,
-    /// Largest accepted `dt_s`, s (default 0.1). A longer gap (first sample after a pause,
-    /// recalibration) is rejected.
+    /// Largest accepted `dt_s`, s (default 0.02: 4 navboard periods). A longer gap (first
+    /// sample after a pause, recalibration, a wrong `dt`) is rejected: the gyro is not
+    /// integrated over time that may not have passed.
     pub dt_max_s: f32,
     /// Roll and pitch set points are clamped to this, rad (default 12 deg, the driver's limit).
     pub max_tilt_rad: f32,

@@ -92,7 +92,12 @@ pub struct FlightConfig {
     pub height_period_s: f32,
     /// Smallest accepted `dt_s`, s, in `[1e-6, 1]` and at most `dt_max_s`.
     pub dt_min_s: f32,
-    /// Largest accepted `dt_s`, s, in `[dt_min_s, 1]` (default 0.1 s).
+    /// Largest accepted `dt_s`, s, in `[dt_min_s, 1]`. Default 0.02 s (4 navboard periods): a
+    /// sample reporting a longer time is refused like one reporting 0. The step integrates the
+    /// gyro, the PIDs and the filters over the reported `dt_s`, and the high-pass attitude
+    /// estimate forgets a wrong angle only over its time constant: a run of samples reporting
+    /// 50 ms while they come every 5 ms turned the attitude estimate by ten times their
+    /// rotation (the fault Monte Carlo's worst hover).
     pub dt_max_s: f32,
     /// Roll and pitch set points are clamped to this, rad, in `(0, 1.2]` (the driver: 12
     /// degrees).
@@ -186,7 +191,7 @@ impl FlightConfig {
     /// The thesis' AR.Drone 1: [`LocalConfig::ardrone`], [`GlobalConfig::ardrone`], the
     /// high-pass gyro integrator with tau = 2 s (the filter the thesis flew), the low-pass position
     /// filter (tau_1 = 0.05 s, tau_2 = 0.1 s), 200 Hz samples, 25 Hz heights, dt accepted in
-    /// [0.1 ms, 100 ms], 12 degree tilt and 0.4..6 m height set points (the driver's limits),
+    /// [0.1 ms, 20 ms], 12 degree tilt and 0.4..6 m height set points (the driver's limits),
     /// spin-up at 255 counts ramping to hover in 1 s, climb 0.5 m/s, descent 0.3 m/s, landing
     /// cut-off 0.3 m, failsafe after 40 rejected samples (0.2 s) with 90 % hover thrust for
     /// 3 s, fix timeout 0.5 s; innovation gates 0.3 m (height) and 0.2 m (fixes) with
@@ -214,7 +219,7 @@ impl FlightConfig {
             nominal_dt_s: 0.005,
             height_period_s: 0.04,
             dt_min_s: 1e-4,
-            dt_max_s: 0.1,
+            dt_max_s: 0.02,
             max_tilt_setpoint_rad: 12.0f32.to_radians(),
             height_min_m: 0.4,
             height_max_m: 6.0,

@@ -78,7 +78,60 @@ impl LocalConfig {
     /// ```
     pub fn design(vehicle: &ArDrone, design: &LocalDesign) -> Result<Self, LocalError> {
         let v = Vehicle::of(vehicle)?;
-        let mut c = Self::from_plant(&v, design, false);
+        let mut c = Self::from_plant(&v, design, false, None);
+        c.mixing = Mixing::RotorSpeed;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// As [`LocalConfig::design`], with attitude integrators that carry a rotor's torque
+    /// deficit (a weak motor, issue 20): roll, pitch and yaw integrate at every error (no
+    /// integral separation) up to half the channel's authority, and their gains place three
+    /// poles, the designed pair and a real one at `-integral_pole * wn`:
+    /// `(s^2 + 2 zeta wn s + wn^2)(s + a wn)` gives `kp = wn^2 (1 + 2 zeta a) / G`,
+    /// `kd = wn (2 zeta + a) / G`, `ki = a wn^3 / G`. The height channel is
+    /// [`LocalConfig::design`]'s.
+    ///
+    /// Why: a constant torque deficit needs a steady torque from the loop. The default's
+    /// attitude integrators work only within 0.03 rad of the reference, and the torque of a
+    /// motor 30 % weak needs a larger error from the proportional term alone; with the
+    /// high-pass attitude estimate the thesis flies, a held estimate error is no steady state
+    /// either: the estimate forgets at `1/tau`, so holding it the drone keeps turning, and flies
+    /// off. The attitude error integrated until the integrator carries the deficit is
+    /// `deficit / ki`, which the position loop has to fly out: the faster pole keeps it short.
+    /// Not the default: the stiffer attitude loop turns further during a burst of lost samples
+    /// (the held command), which the fault Monte Carlo's hover recovers from more slowly
+    /// (docs/experiments.md, "Faults").
+    ///
+    /// # Errors
+    /// [`LocalError::InvalidConfig`] if the vehicle parameters are invalid or `integral_pole`
+    /// is not in `(0, 1]`.
+    ///
+    /// # Example
+    /// ```
+    /// use approx::assert_relative_eq;
+    /// use quad_control::{LocalConfig, LocalDesign};
+    /// let v = quad_dynamics::ArDrone::thesis();
+    /// let d = LocalDesign::default();
+    /// let c = LocalConfig::design_with_attitude_integrators(&v, &d, 0.3).unwrap();
+    /// let thesis = LocalConfig::design(&v, &d).unwrap();
+    /// assert_eq!(c.roll.integral_band, f32::INFINITY);
+    /// assert_relative_eq!(c.roll.kp, thesis.roll.kp * (1.0 + 2.0 * 0.8 * 0.3), max_relative = 1e-5);
+    /// assert_relative_eq!(c.roll.ki, thesis.roll.ki * 3.0, max_relative = 1e-5);
+    /// assert_eq!(c.height, thesis.height);
+    /// ```
+    pub fn design_with_attitude_integrators(
+        vehicle: &ArDrone,
+        design: &LocalDesign,
+        integral_pole: f32,
+    ) -> Result<Self, LocalError> {
+        if !(integral_pole > 0.0 && integral_pole <= 1.0) {
+            return Err(LocalError::InvalidConfig {
+                field: "integral_pole",
+            });
+        }
+        let v = Vehicle::of(vehicle)?;
+        let mut c = Self::from_plant(&v, design, false, Some(integral_pole));
         c.mixing = Mixing::RotorSpeed;
         c.validate()?;
         Ok(c)
@@ -100,7 +153,7 @@ impl LocalConfig {
     /// ```
     pub fn design_physical(vehicle: &ArDrone, design: &LocalDesign) -> Result<Self, LocalError> {
         let v = Vehicle::of(vehicle)?;
-        let c = Self::from_plant(&v, design, true);
+        let c = Self::from_plant(&v, design, true, None);
         c.validate()?;
         Ok(c)
     }
@@ -128,11 +181,17 @@ impl LocalConfig {
         match Self::design(&ArDrone::thesis(), &LocalDesign::default()) {
             Ok(c) => c,
             // The thesis parameters are valid (tested); keep a valid fallback rather than panic.
-            Err(_) => Self::from_plant(&Vehicle::fallback(), &LocalDesign::default(), false),
+            Err(_) => Self::from_plant(&Vehicle::fallback(), &LocalDesign::default(), false, None),
         }
     }
 
-    fn from_plant(v: &Vehicle, design: &LocalDesign, physical: bool) -> Self {
+    /// `attitude_integral_pole`: see [`LocalConfig::design_with_attitude_integrators`].
+    fn from_plant(
+        v: &Vehicle,
+        design: &LocalDesign,
+        physical: bool,
+        attitude_integral_pole: Option<f32>,
+    ) -> Self {
         let w = v.hover_speed;
         // Plant gains per unit of channel command.
         let (g_h, g_r, g_p, g_y) = if physical {
@@ -179,6 +238,22 @@ impl LocalConfig {
                 }
             };
         let allocation = Allocation::new(v.b, v.d, v.arm);
+        // The attitude channels of `design_with_attitude_integrators` (its doc).
+        let attitude =
+            |c: PidConfig, d: &LoopDesign, g: f32, torque: f32| match attitude_integral_pole {
+                None => c,
+                Some(a) => {
+                    let (wn, zeta) = (d.natural_frequency_rad_s, d.damping_ratio);
+                    PidConfig {
+                        kp: wn * wn * (1.0 + 2.0 * zeta * a) / g,
+                        ki: a * wn * wn * wn / g,
+                        kd: wn * (2.0 * zeta + a) / g,
+                        integral_band: f32::INFINITY,
+                        integral_limit: 0.5 * torque,
+                        ..c
+                    }
+                }
+            };
         Self {
             height: pid(
                 &design.height,
@@ -189,32 +264,47 @@ impl LocalConfig {
                 0.3 * ff,
                 false,
             ),
-            roll: pid(
+            roll: attitude(
+                pid(
+                    &design.roll_pitch,
+                    g_r,
+                    0.6,
+                    0.03,
+                    (-torque_rp, torque_rp),
+                    0.2 * torque_rp,
+                    true,
+                ),
                 &design.roll_pitch,
                 g_r,
-                0.6,
-                0.03,
-                (-torque_rp, torque_rp),
-                0.2 * torque_rp,
-                true,
+                torque_rp,
             ),
-            pitch: pid(
+            pitch: attitude(
+                pid(
+                    &design.roll_pitch,
+                    g_p,
+                    0.6,
+                    0.03,
+                    (-torque_rp, torque_rp),
+                    0.2 * torque_rp,
+                    true,
+                ),
                 &design.roll_pitch,
                 g_p,
-                0.6,
-                0.03,
-                (-torque_rp, torque_rp),
-                0.2 * torque_rp,
-                true,
+                torque_rp,
             ),
-            yaw: pid(
+            yaw: attitude(
+                pid(
+                    &design.yaw,
+                    g_y,
+                    0.6,
+                    0.05,
+                    (-torque_y, torque_y),
+                    0.2 * torque_y,
+                    true,
+                ),
                 &design.yaw,
                 g_y,
-                0.6,
-                0.05,
-                (-torque_y, torque_y),
-                0.2 * torque_y,
-                true,
+                torque_y,
             ),
             mixing: match (physical, allocation) {
                 (true, Ok(a)) => Mixing::Physical(a),

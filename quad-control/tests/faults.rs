@@ -1,10 +1,11 @@
 //! The fault handling of the FlightController (issue 20), each path in closed loop with the
 //! quad-dynamics plant and ideal sensors, the fault injected into the sample (or into a motor):
 //! the innovation gates of the altimeter and the camera and their re-acquisition, the stale
-//! height and position, the motor that cannot deliver, a wrong `dt`.
+//! height and position, the motor that cannot deliver, a weak motor, a wrong `dt`.
 
 use quad_control::{
-    FlightConfig, FlightController, FlightError, FlightMode, FlightOutput, PositionFix, SetPoints,
+    FlightConfig, FlightController, FlightError, FlightMode, FlightOutput, LocalConfig,
+    LocalDesign, PositionFix, SetPoints,
 };
 
 mod common;
@@ -338,4 +339,46 @@ fn samples_reporting_50_ms_are_refused_and_do_not_corrupt_the_attitude() {
         accepted_error > 3.0 * error,
         "{accepted_error} against {error}"
     );
+}
+
+/// The largest horizontal distance from the hold point in the 5 s after motor 1 drops to 70 %
+/// of its thrust, in a position hold at 1 m with `local` (ideal sensors, fixes at 25 Hz).
+fn drift_with_a_30_percent_weak_motor(local: LocalConfig) -> f64 {
+    let mut config = FlightConfig::ardrone();
+    config.local = local;
+    let mut fc = FlightController::new(config).unwrap();
+    let mut sim = Sim::on_ground();
+    let sp = SetPoints {
+        height_m: 1.0,
+        position_m: Some([0.0, 0.0]),
+        ..SetPoints::default()
+    };
+    run(&mut fc, &mut sim, &sp, 8.0);
+    sim.motor_speed_gain[1] = 0.7_f64.sqrt();
+    let mut worst = 0.0_f64;
+    for _ in 0..steps(5.0) {
+        let out = run(&mut fc, &mut sim, &sp, DT);
+        assert_eq!(out.mode, FlightMode::Flying);
+        assert!(!out.faults.motor_fault, "a weak motor is no lost motor");
+        let p = sim.state.position_m;
+        worst = worst.max(p.x.hypot(p.y));
+    }
+    worst
+}
+
+/// A motor 30 % weak: with `LocalConfig::design_with_attitude_integrators` the attitude
+/// integrators take over the torque it lacks and the drone holds its position within 0.3 m;
+/// with the default gains (integrators only within 0.03 rad of the reference) the torque stays
+/// with the proportional terms, the high-pass estimate forgets the held error and the drone
+/// turns and flies off.
+#[test]
+fn a_30_percent_weak_motor_is_held_within_0_3_m_by_the_attitude_integrators() {
+    let v = quad_dynamics::ArDrone::thesis();
+    let integrating =
+        LocalConfig::design_with_attitude_integrators(&v, &LocalDesign::default(), 0.3).unwrap();
+    let held = drift_with_a_30_percent_weak_motor(integrating);
+    let default = drift_with_a_30_percent_weak_motor(LocalConfig::ardrone());
+    eprintln!("30 % weak motor: {held:.3} m with the attitude integrators, {default:.3} m without");
+    assert!(held < 0.3, "{held}");
+    assert!(default > 1.0, "{default}");
 }

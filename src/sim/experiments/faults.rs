@@ -167,25 +167,59 @@ pub fn camera_outliers_circle_pct(
 }
 
 /// The hover with `motor` at `thrust_fraction` of its thrust from 5 s on.
-fn motor_fault_hover(seed: u64, motor: usize, thrust_fraction: f64) -> Result<Run, SimError> {
+fn motor_fault_hover(
+    seed: u64,
+    motor: usize,
+    thrust_fraction: f64,
+    models: &Models,
+) -> Result<Run, SimError> {
     let kind = FaultKind::MotorWeak {
         motor,
         thrust_fraction,
     };
-    hover(
-        seed,
-        vec![fault(FAULT_AT_S, 1e5, kind)],
-        &Models::experiments(),
+    hover(seed, vec![fault(FAULT_AT_S, 1e5, kind)], models)
+}
+
+/// The experiments' models with the attitude integrators that carry a rotor's torque deficit
+/// (`LocalConfig::design_with_attitude_integrators`, integrator pole at 0.3 of the attitude
+/// loops' natural frequency) in the FlightController.
+///
+/// # Errors
+/// The design refused the vehicle.
+fn attitude_integrator_models() -> Result<Models, SimError> {
+    let mut models = Models::experiments();
+    models.flight.local = quad_control::LocalConfig::design_with_attitude_integrators(
+        &quad_dynamics::ArDrone::thesis(),
+        &quad_control::LocalDesign::default(),
+        0.3,
     )
+    .map_err(|e| SimError::Setup {
+        part: "quad-control",
+        message: e.to_string(),
+    })?;
+    Ok(models)
 }
 
 /// One motor at `thrust_fraction` of its thrust from 5 s in the hover at 1 m: the largest
-/// distance from the hover point (m) over the 5 s after, and the run's divergence if any.
+/// distance from the hover point (m) over the 5 s after, and the run's divergence if any,
+/// with the experiments' models.
 ///
 /// # Errors
 /// A run that could not be set up.
 pub fn weak_motor(seed: u64, thrust_fraction: f64) -> Result<(f64, Option<Divergence>), SimError> {
-    let run = motor_fault_hover(seed, 1, thrust_fraction)?;
+    weak_motor_with(seed, thrust_fraction, &Models::experiments())
+}
+
+/// [`weak_motor`] with `models` (such as [`attitude_integrator_models`]).
+///
+/// # Errors
+/// A run that could not be set up.
+fn weak_motor_with(
+    seed: u64,
+    thrust_fraction: f64,
+    models: &Models,
+) -> Result<(f64, Option<Divergence>), SimError> {
+    let run = motor_fault_hover(seed, 1, thrust_fraction, models)?;
     let start = run.samples.iter().find(|s| s.t_s >= FAULT_AT_S);
     let worst = start.map_or(f64::NAN, |s0| {
         run.samples
@@ -211,7 +245,7 @@ pub fn weak_motor(seed: u64, thrust_fraction: f64) -> Result<(f64, Option<Diverg
 /// # Errors
 /// A run that could not be set up.
 pub fn lost_motor(seed: u64) -> Result<LostMotorEffect, SimError> {
-    let run = motor_fault_hover(seed, 0, 0.0)?;
+    let run = motor_fault_hover(seed, 0, 0.0, &Models::experiments())?;
     let after: Vec<&Sample> = run.samples.iter().filter(|s| s.t_s >= FAULT_AT_S).collect();
     let off = after
         .iter()
@@ -232,8 +266,9 @@ pub fn lost_motor(seed: u64) -> Result<LostMotorEffect, SimError> {
 }
 
 /// The fault experiments' summary rows (seed `seed`): the claims where the model
-/// reaches them; the 30 % weak motor is reported without a claim (not handled: quad-control's
-/// README, "Faults").
+/// reaches them. The 30 % weak motor twice: with the default gains without a claim (not
+/// handled: quad-control's README, "Faults"), and with [`attitude_integrator_models`] with the
+/// issue's claim (within 0.3 m).
 ///
 /// # Errors
 /// A run that could not be set up or diverged where the claim needs it to complete.
@@ -246,9 +281,16 @@ pub fn fault_flights(seed: u64) -> Result<ExperimentOutput, SimError> {
     if let Some(d) = weak_diverged {
         out.notes.push(format!("fault_motor_weak_30pct: {d}"));
     }
+    let integrating = attitude_integrator_models()?;
+    let (held_worst, held_diverged) = weak_motor_with(seed, 0.7, &integrating)?;
+    if let Some(d) = held_diverged {
+        out.notes.push(format!(
+            "fault_motor_weak_30pct (attitude integrators): {d}"
+        ));
+    }
     let lost = lost_motor(seed)?;
     let flip = f64::from(u8::from(lost.flip_above_1_m));
-    let rows: [(&str, &str, f64, &str, Option<Claim>); 9] = [
+    let rows: [(&str, &str, f64, &str, Option<Claim>); 10] = [
         (
             "fault_sonar_spike_6m",
             "height_estimate_change",
@@ -290,6 +332,13 @@ pub fn fault_flights(seed: u64) -> Result<ExperimentOutput, SimError> {
             weak_worst,
             "m",
             None,
+        ),
+        (
+            "fault_motor_weak_30pct",
+            "largest_position_error_5s_attitude_integrators",
+            held_worst,
+            "m",
+            Some(Claim::at_most(0.3)),
         ),
         (
             "fault_motor_lost",

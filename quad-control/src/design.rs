@@ -78,7 +78,7 @@ impl LocalConfig {
     /// ```
     pub fn design(vehicle: &ArDrone, design: &LocalDesign) -> Result<Self, LocalError> {
         let v = Vehicle::of(vehicle)?;
-        let mut c = Self::from_plant(&v, design, false, None);
+        let mut c = Self::from_plant(&v, design, false);
         c.mixing = Mixing::RotorSpeed;
         c.validate()?;
         Ok(c)
@@ -130,9 +130,22 @@ impl LocalConfig {
                 field: "integral_pole",
             });
         }
-        let v = Vehicle::of(vehicle)?;
-        let mut c = Self::from_plant(&v, design, false, Some(integral_pole));
-        c.mixing = Mixing::RotorSpeed;
+        let mut c = Self::design(vehicle, design)?;
+        // From the design's own gains (`kp = wn^2 / G`, `kd = 2 zeta wn / G`, `ki` and the
+        // integral limit `0.2` of the channel's authority): out of `design`'s path, so that
+        // the firmware, which never calls this, does not carry it.
+        let a = integral_pole;
+        let integrate = |p: &mut PidConfig, d: &LoopDesign| {
+            let (wn, zeta, kp) = (d.natural_frequency_rad_s, d.damping_ratio, p.kp);
+            p.kp = kp * (1.0 + 2.0 * zeta * a);
+            p.kd += a * kp / wn;
+            p.ki = a * wn * kp;
+            p.integral_band = f32::INFINITY;
+            p.integral_limit *= 2.5;
+        };
+        integrate(&mut c.roll, &design.roll_pitch);
+        integrate(&mut c.pitch, &design.roll_pitch);
+        integrate(&mut c.yaw, &design.yaw);
         c.validate()?;
         Ok(c)
     }
@@ -153,7 +166,7 @@ impl LocalConfig {
     /// ```
     pub fn design_physical(vehicle: &ArDrone, design: &LocalDesign) -> Result<Self, LocalError> {
         let v = Vehicle::of(vehicle)?;
-        let c = Self::from_plant(&v, design, true, None);
+        let c = Self::from_plant(&v, design, true);
         c.validate()?;
         Ok(c)
     }
@@ -181,17 +194,11 @@ impl LocalConfig {
         match Self::design(&ArDrone::thesis(), &LocalDesign::default()) {
             Ok(c) => c,
             // The thesis parameters are valid (tested); keep a valid fallback rather than panic.
-            Err(_) => Self::from_plant(&Vehicle::fallback(), &LocalDesign::default(), false, None),
+            Err(_) => Self::from_plant(&Vehicle::fallback(), &LocalDesign::default(), false),
         }
     }
 
-    /// `attitude_integral_pole`: see [`LocalConfig::design_with_attitude_integrators`].
-    fn from_plant(
-        v: &Vehicle,
-        design: &LocalDesign,
-        physical: bool,
-        attitude_integral_pole: Option<f32>,
-    ) -> Self {
+    fn from_plant(v: &Vehicle, design: &LocalDesign, physical: bool) -> Self {
         let w = v.hover_speed;
         // Plant gains per unit of channel command.
         let (g_h, g_r, g_p, g_y) = if physical {
@@ -238,22 +245,6 @@ impl LocalConfig {
                 }
             };
         let allocation = Allocation::new(v.b, v.d, v.arm);
-        // The attitude channels of `design_with_attitude_integrators` (its doc).
-        let attitude =
-            |c: PidConfig, d: &LoopDesign, g: f32, torque: f32| match attitude_integral_pole {
-                None => c,
-                Some(a) => {
-                    let (wn, zeta) = (d.natural_frequency_rad_s, d.damping_ratio);
-                    PidConfig {
-                        kp: wn * wn * (1.0 + 2.0 * zeta * a) / g,
-                        ki: a * wn * wn * wn / g,
-                        kd: wn * (2.0 * zeta + a) / g,
-                        integral_band: f32::INFINITY,
-                        integral_limit: 0.5 * torque,
-                        ..c
-                    }
-                }
-            };
         Self {
             height: pid(
                 &design.height,
@@ -264,47 +255,32 @@ impl LocalConfig {
                 0.3 * ff,
                 false,
             ),
-            roll: attitude(
-                pid(
-                    &design.roll_pitch,
-                    g_r,
-                    0.6,
-                    0.03,
-                    (-torque_rp, torque_rp),
-                    0.2 * torque_rp,
-                    true,
-                ),
+            roll: pid(
                 &design.roll_pitch,
                 g_r,
-                torque_rp,
+                0.6,
+                0.03,
+                (-torque_rp, torque_rp),
+                0.2 * torque_rp,
+                true,
             ),
-            pitch: attitude(
-                pid(
-                    &design.roll_pitch,
-                    g_p,
-                    0.6,
-                    0.03,
-                    (-torque_rp, torque_rp),
-                    0.2 * torque_rp,
-                    true,
-                ),
+            pitch: pid(
                 &design.roll_pitch,
                 g_p,
-                torque_rp,
+                0.6,
+                0.03,
+                (-torque_rp, torque_rp),
+                0.2 * torque_rp,
+                true,
             ),
-            yaw: attitude(
-                pid(
-                    &design.yaw,
-                    g_y,
-                    0.6,
-                    0.05,
-                    (-torque_y, torque_y),
-                    0.2 * torque_y,
-                    true,
-                ),
+            yaw: pid(
                 &design.yaw,
                 g_y,
-                torque_y,
+                0.6,
+                0.05,
+                (-torque_y, torque_y),
+                0.2 * torque_y,
+                true,
             ),
             mixing: match (physical, allocation) {
                 (true, Ok(a)) => Mixing::Physical(a),

@@ -1,8 +1,9 @@
 //! The C ABI under random bits: a seeded stress run of the exported functions (issue 13's
 //! acceptance: 10^7 calls). Steps in both unit forms with every field drawn from random bits,
 //! edge values (0, -0, infinities, NaN, the largest and smallest floats, the hard input limits
-//! and one float past them) or plausible flight values; NULL pointers; kills, resets, frees;
-//! configurations perturbed at and past every field's edge. After every call: a known status,
+//! and one float past them) or plausible flight values; NULL pointers; moving references
+//! (`quad_controller_track`); kills, resets, frees; configurations perturbed at and past every
+//! field's edge. After every call: a known status,
 //! motor commands in 0..1 and 0..511 whose `(int)(m * 511)` is the PWM, every estimate and
 //! reference finite, and (every 64 calls, and after every configuration) that a valid sample is
 //! accepted: no state a valid sample cannot recover from.
@@ -266,7 +267,21 @@ fn main() -> ExitCode {
                 // SAFETY: live controller.
                 unsafe { quad_controller_reset(ctl) }
             }
-            2..=50 => {
+            2..=4 => {
+                let reference = QuadTrajectorySample {
+                    x_m: r.f32(0.0, 2.0),
+                    y_m: r.f32(0.0, 2.0),
+                    vx_m_s: r.f32(0.0, 2.0),
+                    vy_m_s: r.f32(0.0, 2.0),
+                    ax_m_s2: r.f32(0.0, 5.0),
+                    ay_m_s2: r.f32(0.0, 5.0),
+                };
+                let p: *const QuadTrajectorySample =
+                    if null { core::ptr::null() } else { &reference };
+                // SAFETY: live controller; a valid pointer or NULL.
+                unsafe { quad_controller_track(ctl, p) }
+            }
+            5..=50 => {
                 let s = QuadSample {
                     dt_s: r.f64(),
                     ax_g: r.f32(0.0, 0.3),

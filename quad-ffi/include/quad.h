@@ -781,6 +781,41 @@ typedef struct quad_setpoint_si {
     float y_target_m;
 } quad_setpoint_si;
 
+/**
+ * A moving reference for the global loop, earth frame (z up), SI: where the drone should be
+ * now in x and y, and how fast and with what acceleration that point moves (from a trajectory
+ * generator: a minimum-jerk path, a circle, ...). Give one to `quad_controller_track` before
+ * each step that should track it; with `position_hold` set, that step's global loop flies it
+ * with velocity and acceleration feed-forward instead of holding `x_target_m`, `y_target_m`
+ * still. Height and yaw still come from the set point.
+ */
+typedef struct quad_trajectory_sample {
+    /**
+     * Reference earth x, m.
+     */
+    float x_m;
+    /**
+     * Reference earth y, m.
+     */
+    float y_m;
+    /**
+     * Its velocity along earth x, m/s.
+     */
+    float vx_m_s;
+    /**
+     * Its velocity along earth y, m/s.
+     */
+    float vy_m_s;
+    /**
+     * Its acceleration along earth x, m/s^2 (kinematic: gravity not included).
+     */
+    float ax_m_s2;
+    /**
+     * Its acceleration along earth y, m/s^2.
+     */
+    float ay_m_s2;
+} quad_trajectory_sample;
+
 #ifdef __cplusplus
 extern "C" {
 #endif /* __cplusplus */
@@ -1012,6 +1047,26 @@ enum quad_status quad_controller_step_si(struct quad_controller *controller,
                                          const struct quad_setpoint_si *setpoint,
                                          const struct quad_position_fix *fix,
                                          struct quad_output *out);
+
+/**
+ * Gives the next step (`quad_controller_step` or `quad_controller_step_si`) a moving
+ * reference to track: with `position_hold` set in flight, that step's global loop flies
+ * `reference` with velocity and acceleration feed-forward (quad-control's
+ * `FlightController::track`) instead of holding the set point's `x_target_m`, `y_target_m`
+ * still. The next step consumes it, accepted or rejected: call this before every step that
+ * should track (a trajectory generator's sample for the step's time). Without it the step is
+ * the thesis' cascade.
+ *
+ * Returns `QUAD_STATUS_OK`; `QUAD_STATUS_NULL_POINTER` (a NULL `controller` or `reference`)
+ * or `QUAD_STATUS_INVALID_SETPOINT` (a NaN or infinite field), and then nothing is stored.
+ * Thread-safety: no other call may use this controller at the same time.
+ *
+ * # Safety
+ * `controller` must be NULL or a live controller; `reference` NULL or a readable
+ * `quad_trajectory_sample`.
+ */
+enum quad_status quad_controller_track(struct quad_controller *controller,
+                                       const struct quad_trajectory_sample *reference);
 
 #ifdef __cplusplus
 }  /* extern "C" */

@@ -44,10 +44,10 @@ pub use controller::{
     quad_version,
 };
 pub use status::{QuadStatus, quad_status_str};
-pub use step::{quad_controller_step, quad_controller_step_si};
+pub use step::{quad_controller_step, quad_controller_step_si, quad_controller_track};
 pub use types::{
     QUAD_FAULT_DESCENDING, QUAD_FAULT_FIX_REFUSED, QUAD_FAULT_HEIGHT_REFUSED,
     QUAD_FAULT_HEIGHT_STALE, QUAD_FAULT_MOTOR, QUAD_FAULT_POSITION_STALE, QUAD_G_M_S2,
     QUAD_PWM_MAX, QuadEstimate, QuadMode, QuadOutput, QuadPositionFix, QuadReference, QuadSample,
-    QuadSampleSi, QuadSetpoint, QuadSetpointSi, fraction_of_pwm,
+    QuadSampleSi, QuadSetpoint, QuadSetpointSi, QuadTrajectorySample, fraction_of_pwm,
 };

@@ -1,13 +1,27 @@
 //! The exported step, in both unit forms, through one body.
 
-use quad_control::{FlightController, FlightError, ImuSample, PositionFix, SetPoints};
+use quad_control::{
+    FlightController, FlightError, ImuSample, PositionFix, SetPoints, TrajectorySample,
+};
 
 use crate::controller::QuadController;
 use crate::status::QuadStatus;
 use crate::types::{
     QUAD_G_M_S2, QuadOutput, QuadPositionFix, QuadSample, QuadSampleSi, QuadSetpoint,
-    QuadSetpointSi,
+    QuadSetpointSi, QuadTrajectorySample,
 };
+
+impl From<QuadTrajectorySample> for TrajectorySample {
+    /// The x and y the global loop tracks; the rest (height, yaw: the set point's) zero.
+    fn from(r: QuadTrajectorySample) -> Self {
+        Self {
+            position_m: [r.x_m, r.y_m, 0.0],
+            velocity_m_s: [r.vx_m_s, r.vy_m_s, 0.0],
+            acceleration_m_s2: [r.ax_m_s2, r.ay_m_s2, 0.0],
+            ..Self::default()
+        }
+    }
+}
 
 impl From<QuadSample> for ImuSample {
     /// The AR.Drone 1 driver's units: G stays G, cm / 100 to m, the double `dt_s` to float.
@@ -281,6 +295,36 @@ pub unsafe extern "C" fn quad_controller_step_si(
 ) -> QuadStatus {
     // SAFETY: forwarded contract.
     unsafe { step(controller, sample, setpoint, fix, out) }
+}
+
+/// Gives the next step (`quad_controller_step` or `quad_controller_step_si`) a moving
+/// reference to track: with `position_hold` set in flight, that step's global loop flies
+/// `reference` with velocity and acceleration feed-forward (quad-control's
+/// `FlightController::track`) instead of holding the set point's `x_target_m`, `y_target_m`
+/// still. The next step consumes it, accepted or rejected: call this before every step that
+/// should track (a trajectory generator's sample for the step's time). Without it the step is
+/// the thesis' cascade.
+///
+/// Returns `QUAD_STATUS_OK`; `QUAD_STATUS_NULL_POINTER` (a NULL `controller` or `reference`)
+/// or `QUAD_STATUS_INVALID_SETPOINT` (a NaN or infinite field), and then nothing is stored.
+/// Thread-safety: no other call may use this controller at the same time.
+///
+/// # Safety
+/// `controller` must be NULL or a live controller; `reference` NULL or a readable
+/// `quad_trajectory_sample`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn quad_controller_track(
+    controller: *mut QuadController,
+    reference: *const QuadTrajectorySample,
+) -> QuadStatus {
+    ffi_boundary!({
+        let c = try_mut!(controller);
+        let r = try_ref!(reference);
+        match c.fc.track(&TrajectorySample::from(*r)) {
+            Ok(()) => QuadStatus::Ok,
+            Err(_) => QuadStatus::InvalidSetpoint,
+        }
+    })
 }
 
 #[cfg(test)]

@@ -169,6 +169,29 @@ pub struct QuadSetpointSi {
     pub y_target_m: f32,
 }
 
+/// A moving reference for the global loop, earth frame (z up), SI: where the drone should be
+/// now in x and y, and how fast and with what acceleration that point moves (from a trajectory
+/// generator: a minimum-jerk path, a circle, ...). Give one to `quad_controller_track` before
+/// each step that should track it; with `position_hold` set, that step's global loop flies it
+/// with velocity and acceleration feed-forward instead of holding `x_target_m`, `y_target_m`
+/// still. Height and yaw still come from the set point.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct QuadTrajectorySample {
+    /// Reference earth x, m.
+    pub x_m: f32,
+    /// Reference earth y, m.
+    pub y_m: f32,
+    /// Its velocity along earth x, m/s.
+    pub vx_m_s: f32,
+    /// Its velocity along earth y, m/s.
+    pub vy_m_s: f32,
+    /// Its acceleration along earth x, m/s^2 (kinematic: gravity not included).
+    pub ax_m_s2: f32,
+    /// Its acceleration along earth y, m/s^2.
+    pub ay_m_s2: f32,
+}
+
 /// An external (camera, Kinect) position fix for the global loop: earth frame, z up, in m.
 ///
 /// Pass one to the step with the sample during which the camera's fix arrived (the thesis'

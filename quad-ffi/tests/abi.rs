@@ -1071,3 +1071,121 @@ fn the_gates_set_their_fault_bits() {
     ];
     assert_eq!(all.iter().fold(0, |a, b| a | b).count_ones(), 6);
 }
+
+/// `quad_controller_track`: a NULL pointer or a non-finite field is refused and stores
+/// nothing; a reference given before a step with `position_hold` in flight is flown by that
+/// step's global loop exactly as quad-control's `FlightController::track` flies it, and only
+/// by that step.
+#[test]
+fn track_gives_the_next_step_a_moving_reference() {
+    let reference = QuadTrajectorySample {
+        x_m: 0.1,
+        y_m: -0.1,
+        vx_m_s: 0.5,
+        vy_m_s: 0.2,
+        ax_m_s2: 0.3,
+        ay_m_s2: -0.1,
+    };
+    // SAFETY: NULL pointers are the point; the handle is live.
+    unsafe {
+        assert_eq!(
+            quad_controller_track(null_mut(), &reference),
+            QuadStatus::NullPointer
+        );
+    }
+    let h = Handle::new();
+    // SAFETY: live controller, NULL reference.
+    assert_eq!(
+        unsafe { quad_controller_track(h.0, null()) },
+        QuadStatus::NullPointer
+    );
+    for bad in [
+        QuadTrajectorySample {
+            vx_m_s: f32::NAN,
+            ..reference
+        },
+        QuadTrajectorySample {
+            ay_m_s2: f32::INFINITY,
+            ..reference
+        },
+    ] {
+        let before = h.snapshot();
+        // SAFETY: live controller, valid pointer.
+        assert_eq!(
+            unsafe { quad_controller_track(h.0, &bad) },
+            QuadStatus::InvalidSetpoint
+        );
+        assert_eq!(
+            h.snapshot().flight_controller(),
+            before.flight_controller(),
+            "{bad:?}"
+        );
+    }
+
+    // In flight with a position hold: the take-off ramp done.
+    let hold = QuadSetpoint {
+        position_hold: 1,
+        ..fly()
+    };
+    for _ in 0..400 {
+        let (status, _) = h.step(&level(), &hold, None);
+        assert!(status.is_applied(), "{status:?}");
+    }
+    let fix = QuadPositionFix { x_m: 0.0, y_m: 0.0 };
+    let (_, flying) = h.step(&level(), &hold, Some(&fix));
+    assert_eq!(flying.mode, QuadMode::Flying);
+
+    // The same step with and without the reference, from the same state, and beside it the
+    // Rust controller given the same reference.
+    let before = h.snapshot();
+    let mut rust = *before.flight_controller();
+    // SAFETY: live controller, valid pointer.
+    assert_eq!(
+        unsafe { quad_controller_track(h.0, &reference) },
+        QuadStatus::Ok
+    );
+    let (status, tracked) = h.step(&level(), &hold, Some(&fix));
+    assert_eq!(status, QuadStatus::Ok);
+    rust.track(&quad_control::TrajectorySample {
+        position_m: [0.1, -0.1, 0.0],
+        velocity_m_s: [0.5, 0.2, 0.0],
+        acceleration_m_s2: [0.3, -0.1, 0.0],
+        ..Default::default()
+    })
+    .unwrap();
+    let sp = quad_control::SetPoints {
+        height_m: 0.8,
+        position_m: Some([0.0, 0.0]),
+        ..Default::default()
+    };
+    let expected = rust
+        .step(
+            &level().into(),
+            &sp,
+            Some(&quad_control::PositionFix { x_m: 0.0, y_m: 0.0 }),
+        )
+        .unwrap();
+    assert_eq!(tracked.reference.roll_rad, expected.reference.roll_rad);
+    assert_eq!(tracked.reference.pitch_rad, expected.reference.pitch_rad);
+
+    let twin = Handle::new();
+    // SAFETY: `twin` is live and takes a copy of the same state.
+    unsafe { *twin.0 = before };
+    let (_, held) = twin.step(&level(), &hold, Some(&fix));
+    assert_ne!(
+        (tracked.reference.roll_rad, tracked.reference.pitch_rad),
+        (held.reference.roll_rad, held.reference.pitch_rad),
+        "the feed-forward changes the tilt reference"
+    );
+    // Consumed: the next steps of both are the cascade's again, from their own states.
+    let (_, next) = h.step(&level(), &hold, Some(&fix));
+    let mut rust_next = rust;
+    let expected_next = rust_next
+        .step(
+            &level().into(),
+            &sp,
+            Some(&quad_control::PositionFix { x_m: 0.0, y_m: 0.0 }),
+        )
+        .unwrap();
+    assert_eq!(next.reference.roll_rad, expected_next.reference.roll_rad);
+}

@@ -185,6 +185,21 @@ fn c_struct_layouts_equal_rust() {
             offset_of!(QuadPositionFix, y_m).to_string(),
         ),
         (
+            "quad_trajectory_sample",
+            size(
+                size_of::<QuadTrajectorySample>(),
+                align_of::<QuadTrajectorySample>(),
+            ),
+        ),
+        (
+            "quad_trajectory_sample.vx_m_s",
+            offset_of!(QuadTrajectorySample, vx_m_s).to_string(),
+        ),
+        (
+            "quad_trajectory_sample.ay_m_s2",
+            offset_of!(QuadTrajectorySample, ay_m_s2).to_string(),
+        ),
+        (
             "quad_estimate",
             size(size_of::<QuadEstimate>(), align_of::<QuadEstimate>()),
         ),

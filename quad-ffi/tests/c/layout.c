@@ -36,6 +36,9 @@ int main(void) {
     FIELD(quad_setpoint_si, y_target_m);
     SIZE(quad_position_fix);
     FIELD(quad_position_fix, y_m);
+    SIZE(quad_trajectory_sample);
+    FIELD(quad_trajectory_sample, vx_m_s);
+    FIELD(quad_trajectory_sample, ay_m_s2);
     SIZE(quad_estimate);
     FIELD(quad_estimate, body_rate_rad_s);
     FIELD(quad_estimate, height_m);

@@ -12,6 +12,8 @@ int main(void) {
     quad_status (*step)(quad_controller *, const quad_sample *, const quad_setpoint *,
                         const quad_position_fix *, quad_output *) = quad_controller_step;
     size_t (*size)(void) = quad_controller_size;
+    quad_status (*track)(quad_controller *, const quad_trajectory_sample *) = quad_controller_track;
+    quad_trajectory_sample reference = {0.0f, 0.0f, 0.5f, 0.0f, 0.0f, 0.0f};
     quad_mode mode = QUAD_MODE_MOTORS_OFF;
     (void)config;
     (void)controller;
@@ -20,5 +22,7 @@ int main(void) {
     (void)out;
     (void)step;
     (void)size;
+    (void)track;
+    (void)reference;
     return (int)mode + QUAD_STATUS_OK + QUAD_VERSION_MAJOR;
 }

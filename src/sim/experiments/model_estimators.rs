@@ -233,7 +233,8 @@ fn velocity_without_fixes(
     Ok(())
 }
 
-/// When the camera outage of [`wind_with_fixes`] starts and how long it lasts, s.
+/// When the camera outage of [`wind_with_fixes`] starts and how long it lasts, s (within its
+/// 25 s hover).
 const OUTAGE_START_S: f64 = 20.0;
 const OUTAGE_S: f64 = 3.0;
 
@@ -243,7 +244,7 @@ const OUTAGE_S: f64 = 3.0;
 /// air-relative velocity plus the held wind.
 fn wind_with_fixes(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError> {
     let wind = [2.0, 0.0, 0.0];
-    let mut scenario = realistic("model_wind", seed, hover(), OUTAGE_START_S + OUTAGE_S + 1.0);
+    let mut scenario = realistic("model_wind", seed, hover(), 25.0);
     scenario.config.wind = WindConfig {
         constant_m_s: wind,
         ..WindConfig::default()
@@ -275,7 +276,8 @@ fn wind_with_fixes(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError
             fixes = s.camera_fixes;
         }
         let _ = position.predict(air, dt);
-        let in_outage = s.t_s >= OUTAGE_START_S && s.t_s < OUTAGE_START_S + OUTAGE_S;
+        // The outage starts right after the sample on which the wind is measured.
+        let in_outage = !error_at_20.is_nan() && s.t_s < OUTAGE_START_S + OUTAGE_S;
         if s.camera_fixes != fixes {
             fixes = s.camera_fixes;
             if !in_outage {

@@ -75,6 +75,11 @@ impl CameraAxis {
     }
 }
 
+/// Whether [`PositionKalman::update`] keeps the gain while the covariance stays at its fixed
+/// point. Not on the soft-float ABI (the AR.Drones' armel targets: the AR.Drone 1's firmware is
+/// short of code space, not of time): there the full update always runs, with the same results.
+const STEADY_GAIN: bool = !cfg!(target_abi = "eabi");
+
 /// Configuration of [`PositionKalman`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PositionKalmanConfig {
@@ -172,6 +177,10 @@ pub struct PositionKalman {
     p00: f32,
     p01: f32,
     p11: f32,
+    /// The gain `[k0, k1]` while the covariance is at its fixed point for `period_s`: a
+    /// fixed-period update leaves it as it is, bit for bit, so only the estimate needs
+    /// computing (the covariance of a Kalman filter does not depend on the readings).
+    steady_gain: Option<[f32; 2]>,
 }
 
 impl PositionKalman {
@@ -193,6 +202,7 @@ impl PositionKalman {
             p00: sp * sp,
             p01: 0.0,
             p11: sv * sv,
+            steady_gain: None,
         })
     }
 
@@ -249,6 +259,7 @@ impl PositionKalman {
         self.p00 = position_std_m * position_std_m;
         self.p01 = 0.0;
         self.p11 = velocity_std_m_s * velocity_std_m_s;
+        self.steady_gain = None;
         Ok(())
     }
 
@@ -264,22 +275,9 @@ impl PositionKalman {
     ) -> Result<PositionVelocity, EstimatorError> {
         check_acceleration(accel_m_s2)?;
         check_dt(dt_s)?;
-        let [q0, q1, q2] = if dt_s == self.period_s {
-            self.q_fixed
-        } else {
-            self.config.process_noise(dt_s)
-        };
-        let pos = self.pos + dt_s * self.vel + 0.5 * dt_s * dt_s * accel_m_s2;
-        let vel = self.vel + dt_s * accel_m_s2;
-        let p00 = self.p00 + 2.0 * dt_s * self.p01 + dt_s * dt_s * self.p11 + q0;
-        let p01 = self.p01 + dt_s * self.p11 + q1;
-        let p11 = self.p11 + q2;
-        check_result(&[pos, vel, p00, p01, p11])?;
-        self.pos = pos;
-        self.vel = vel;
-        self.p00 = p00;
-        self.p01 = p01;
-        self.p11 = p11;
+        let next = self.predicted(accel_m_s2, dt_s);
+        check_result(&next)?;
+        self.store(next);
         Ok(self.estimate())
     }
 
@@ -292,26 +290,9 @@ impl PositionKalman {
     /// [`EstimatorError::NonFiniteResult`]; nothing changes on error.
     pub fn correct(&mut self, reading_m: f32) -> Result<PositionVelocity, EstimatorError> {
         check_position_fix(reading_m)?;
-        let h = self.config.camera.scale;
-        let y = reading_m - self.config.camera.offset_m - h * self.pos;
-        let s = h * h * self.p00 + self.r;
-        let k0 = h * self.p00 / s;
-        let k1 = h * self.p01 / s;
-        let pos = self.pos + k0 * y;
-        let vel = self.vel + k1 * y;
-        // Joseph: A = I - K H = [[1 - k0 h, 0], [-k1 h, 1]].
-        let a00 = 1.0 - k0 * h;
-        let a10 = -k1 * h;
-        let r = self.r;
-        let p00 = a00 * a00 * self.p00 + k0 * k0 * r;
-        let p01 = a00 * (a10 * self.p00 + self.p01) + k0 * k1 * r;
-        let p11 = a10 * a10 * self.p00 + 2.0 * a10 * self.p01 + self.p11 + k1 * k1 * r;
-        check_result(&[pos, vel, p00, p01, p11])?;
-        self.pos = pos;
-        self.vel = vel;
-        self.p00 = p00;
-        self.p01 = p01;
-        self.p11 = p11;
+        let (next, _) = self.corrected(self.state(), reading_m);
+        check_result(&next)?;
+        self.store(next);
         Ok(self.estimate())
     }
 
@@ -325,12 +306,104 @@ impl PositionKalman {
         accel_m_s2: f32,
         dt_s: f32,
     ) -> Result<PositionVelocity, EstimatorError> {
+        // Every check before anything is stored, in the order of `predict` then `correct`; the
+        // intermediate state stays in registers (no copy of the filter to commit).
         check_position_fix(reading_m)?;
-        let mut next = *self;
-        next.predict(accel_m_s2, dt_s)?;
-        let e = next.correct(reading_m)?;
-        *self = next;
-        Ok(e)
+        check_acceleration(accel_m_s2)?;
+        check_dt(dt_s)?;
+        if STEADY_GAIN
+            && dt_s == self.period_s
+            && let Some(gain) = self.steady_gain
+        {
+            return self.update_steady(reading_m, accel_m_s2, dt_s, gain);
+        }
+        let before = self.state();
+        let predicted = self.predicted(accel_m_s2, dt_s);
+        check_result(&predicted)?;
+        let (next, gain) = self.corrected(predicted, reading_m);
+        check_result(&next)?;
+        self.store(next);
+        let bits = |s: &[f32; 5]| [s[2].to_bits(), s[3].to_bits(), s[4].to_bits()];
+        if STEADY_GAIN && dt_s == self.period_s && bits(&next) == bits(&before) {
+            self.steady_gain = Some(gain);
+        }
+        Ok(self.estimate())
+    }
+
+    /// [`update`](Self::update) (inputs checked) at the fixed period with the covariance at
+    /// its fixed point: the estimate of [`PositionKalman::predicted`] and
+    /// [`PositionKalman::corrected`], the same operations, with the covariance and `gain` as
+    /// they stay.
+    fn update_steady(
+        &mut self,
+        reading_m: f32,
+        accel_m_s2: f32,
+        dt_s: f32,
+        [k0, k1]: [f32; 2],
+    ) -> Result<PositionVelocity, EstimatorError> {
+        let pos0 = self.pos + dt_s * self.vel + 0.5 * dt_s * dt_s * accel_m_s2;
+        let vel0 = self.vel + dt_s * accel_m_s2;
+        let h = self.config.camera.scale;
+        let y = reading_m - self.config.camera.offset_m - h * pos0;
+        let pos = pos0 + k0 * y;
+        let vel = vel0 + k1 * y;
+        check_result(&[pos0, vel0, pos, vel])?;
+        self.pos = pos;
+        self.vel = vel;
+        Ok(self.estimate())
+    }
+
+    /// `[pos, vel, p00, p01, p11]` as stored.
+    fn state(&self) -> [f32; 5] {
+        [self.pos, self.vel, self.p00, self.p01, self.p11]
+    }
+
+    /// Stores a state; a covariance set any other way than by a fixed-period update at its
+    /// fixed point ends the steady gain (`update` sets it again when it holds).
+    fn store(&mut self, [pos, vel, p00, p01, p11]: [f32; 5]) {
+        self.steady_gain = None;
+        self.pos = pos;
+        self.vel = vel;
+        self.p00 = p00;
+        self.p01 = p01;
+        self.p11 = p11;
+    }
+
+    /// The state (as [`PositionKalman::state`]) predicted over `dt_s` with `accel_m_s2`
+    /// (both checked), not stored.
+    fn predicted(&self, accel_m_s2: f32, dt_s: f32) -> [f32; 5] {
+        let [q0, q1, q2] = if dt_s == self.period_s {
+            self.q_fixed
+        } else {
+            self.config.process_noise(dt_s)
+        };
+        let pos = self.pos + dt_s * self.vel + 0.5 * dt_s * dt_s * accel_m_s2;
+        let vel = self.vel + dt_s * accel_m_s2;
+        let p00 = self.p00 + 2.0 * dt_s * self.p01 + dt_s * dt_s * self.p11 + q0;
+        let p01 = self.p01 + dt_s * self.p11 + q1;
+        let p11 = self.p11 + q2;
+        [pos, vel, p00, p01, p11]
+    }
+
+    /// `state` corrected by the camera reading `reading_m` (checked), not stored, and the gain
+    /// `[k0, k1]` it used.
+    fn corrected(&self, state: [f32; 5], reading_m: f32) -> ([f32; 5], [f32; 2]) {
+        let [pos0, vel0, p00_0, p01_0, p11_0] = state;
+        let h = self.config.camera.scale;
+        let y = reading_m - self.config.camera.offset_m - h * pos0;
+        let s = h * h * p00_0 + self.r;
+        let k0 = h * p00_0 / s;
+        let k1 = h * p01_0 / s;
+        let pos = pos0 + k0 * y;
+        let vel = vel0 + k1 * y;
+        // Joseph: A = I - K H = [[1 - k0 h, 0], [-k1 h, 1]].
+        let a00 = 1.0 - k0 * h;
+        let a10 = -k1 * h;
+        let r = self.r;
+        let p00 = a00 * a00 * p00_0 + k0 * k0 * r;
+        let p01 = a00 * (a10 * p00_0 + p01_0) + k0 * k1 * r;
+        let p11 = a10 * a10 * p00_0 + 2.0 * a10 * p01_0 + p11_0 + k1 * k1 * r;
+        ([pos, vel, p00, p01, p11], [k0, k1])
     }
 
     /// [`update`](Self::update) at the fixed sample period.
@@ -351,5 +424,155 @@ impl PositionKalman {
         let h = self.config.camera.scale;
         let s = h * h * self.p00 + self.r;
         [h * self.p00 / s, h * self.p01 / s]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    /// The update as it was written before it kept its intermediate state in registers: on a
+    /// copy of the filter, `predict` then `correct`, each with the formulas inline, the copy
+    /// kept only if both succeed. The reference the in-place update must equal bit for bit.
+    fn reference_update(f: &PositionKalman, z: f32, a: f32, dt: f32) -> Option<PositionKalman> {
+        check_position_fix(z).ok()?;
+        check_acceleration(a).ok()?;
+        check_dt(dt).ok()?;
+        let mut n = *f;
+        let [q0, q1, q2] = if dt == n.period_s {
+            n.q_fixed
+        } else {
+            n.config.process_noise(dt)
+        };
+        let pos = n.pos + dt * n.vel + 0.5 * dt * dt * a;
+        let vel = n.vel + dt * a;
+        let p00 = n.p00 + 2.0 * dt * n.p01 + dt * dt * n.p11 + q0;
+        let p01 = n.p01 + dt * n.p11 + q1;
+        let p11 = n.p11 + q2;
+        check_result(&[pos, vel, p00, p01, p11]).ok()?;
+        (n.pos, n.vel, n.p00, n.p01, n.p11) = (pos, vel, p00, p01, p11);
+        let h = n.config.camera.scale;
+        let y = z - n.config.camera.offset_m - h * n.pos;
+        let s = h * h * n.p00 + n.r;
+        let k0 = h * n.p00 / s;
+        let k1 = h * n.p01 / s;
+        let pos = n.pos + k0 * y;
+        let vel = n.vel + k1 * y;
+        let a00 = 1.0 - k0 * h;
+        let a10 = -k1 * h;
+        let r = n.r;
+        let p00 = a00 * a00 * n.p00 + k0 * k0 * r;
+        let p01 = a00 * (a10 * n.p00 + n.p01) + k0 * k1 * r;
+        let p11 = a10 * a10 * n.p00 + 2.0 * a10 * n.p01 + n.p11 + k1 * k1 * r;
+        check_result(&[pos, vel, p00, p01, p11]).ok()?;
+        (n.pos, n.vel, n.p00, n.p01, n.p11) = (pos, vel, p00, p01, p11);
+        Some(n)
+    }
+
+    const EDGES: &[f32] = &[
+        0.0,
+        -0.0,
+        f32::NAN,
+        f32::INFINITY,
+        -f32::INFINITY,
+        f32::MAX,
+        1e-38,
+        2e4,
+        -3e4,
+    ];
+
+    /// A sample: mostly plausible values, sometimes edges (NaN, infinities, huge, tiny or zero
+    /// dt, beyond the fix and acceleration ranges).
+    fn value(plausible: f32) -> impl Strategy<Value = f32> {
+        prop_oneof![
+            8 => (-1.0f32..1.0).prop_map(move |u| plausible * u),
+            1 => prop::sample::select(EDGES),
+        ]
+    }
+
+    /// Long enough at the fixed period for the covariance to reach its fixed point (then the
+    /// update keeps the gain and computes only the estimate): the same as the reference bit
+    /// for bit all the way, through readings and accelerations that vary, a refused sample
+    /// and a step at another dt (which leaves the fixed point until it is reached again).
+    #[test]
+    fn the_steady_gain_is_the_full_update() {
+        let config = PositionKalmanConfig::default();
+        let mut f = PositionKalman::with_sample_period(config, 0.005).unwrap();
+        let mut steady_steps = 0;
+        for k in 0..4000 {
+            // A saw-tooth reading and acceleration, with a small jump now and then.
+            let z = 0.3 * ((k % 200) as f32 / 200.0 - 0.5) + if k % 7 == 0 { 0.01 } else { 0.0 };
+            let a = (k % 90) as f32 / 45.0 - 1.0;
+            let dt = match k {
+                1500 => 0.02,
+                2500 => f32::NAN,
+                _ => 0.005,
+            };
+            if f.steady_gain.is_some() && dt == 0.005 {
+                steady_steps += 1;
+            }
+            let expected = reference_update(&f, z, a, dt);
+            let before = f.state();
+            let got = f.update(z, a, dt);
+            match expected {
+                Some(n) => {
+                    assert!(got.is_ok(), "step {k}");
+                    assert_eq!(
+                        f.state().map(f32::to_bits),
+                        n.state().map(f32::to_bits),
+                        "step {k}"
+                    );
+                }
+                None => {
+                    assert!(got.is_err(), "step {k}");
+                    assert_eq!(
+                        f.state().map(f32::to_bits),
+                        before.map(f32::to_bits),
+                        "step {k}"
+                    );
+                }
+            }
+        }
+        assert!(
+            steady_steps > 2000,
+            "{steady_steps} steps on the steady gain"
+        );
+    }
+
+    proptest! {
+        /// `update` equals the reference bit for bit on every sample it takes, and changes no
+        /// bit of the filter on every sample it refuses (as the reference refuses it).
+        #[test]
+        fn update_in_place_is_the_copy_and_commit_update(
+            fixed_period in prop::bool::ANY,
+            samples in prop::collection::vec(
+                (value(5.0), value(20.0), prop_oneof![4 => Just(0.005f32), 1 => value(0.1)]),
+                1..60,
+            ),
+        ) {
+            let config = PositionKalmanConfig::default();
+            let mut f = if fixed_period {
+                PositionKalman::with_sample_period(config, 0.005).unwrap()
+            } else {
+                PositionKalman::new(config).unwrap()
+            };
+            for (z, a, dt) in samples {
+                let expected = reference_update(&f, z, a, dt);
+                let before = f;
+                let got = f.update(z, a, dt);
+                match expected {
+                    Some(n) => {
+                        prop_assert!(got.is_ok());
+                        prop_assert_eq!(f.state().map(f32::to_bits), n.state().map(f32::to_bits));
+                    }
+                    None => {
+                        prop_assert!(got.is_err());
+                        prop_assert_eq!(f.state().map(f32::to_bits), before.state().map(f32::to_bits));
+                    }
+                }
+            }
+        }
     }
 }

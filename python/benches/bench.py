@@ -88,8 +88,35 @@ def runs_ms():
         ("RegressionDerivative", "run(y)", lambda: q.RegressionDerivative(0.04).run(fix)),
         ("TimedRegressionDerivative", "run(y, dt)", lambda: q.TimedRegressionDerivative().run(fix, jittered_dt)),
     ]
+    # The model-based estimators of issue 17 (no Rust loop beside them in python/reference).
+    total = 4.0 * 3054.4
+    accel3 = np.column_stack([accel, -accel, 9.81 + accel])
+    angles = 0.05 * np.column_stack([rate, -rate])
+    rates3 = np.column_stack([rate, -rate, rate])
+    fixes = np.column_stack([fix, -fix])
+    fixes[1::6] = np.nan
+    model_cases = [
+        (
+            "DragVelocityFilter",
+            "run(accel, angles, rates, vz, rotor sum, dt)",
+            lambda: q.DragVelocityFilter().run(accel3, angles, rates3, np.zeros(N), np.full(N, total), DT),
+        ),
+        ("WindPositionFilter", "run(air velocity, fix, dt)", lambda: q.WindPositionFilter().run(angles, fixes, DT)),
+        (
+            "TorqueAttitudeKalman",
+            "run(angular acceleration, gyro, accel angle, dt)",
+            lambda: q.TorqueAttitudeKalman().run(angles, angles, angles, DT),
+        ),
+        (
+            "TorqueAttitudeComplementary",
+            "run(angular acceleration, gyro, accel angle, dt)",
+            lambda: q.TorqueAttitudeComplementary(0.02, 1.0, 4.0).run(angles, angles, angles, DT),
+        ),
+    ]
     rust = rust_loops_ms({"rate": rate, "accel": accel, "fix": fix, "dt": jittered_dt})
-    return [(f"{cls}.{call}", best_s(fn, number=1, repeat=5) * 1e3, rust[cls]) for cls, call, fn in cases]
+    rows = [(f"{cls}.{call}", best_s(fn, number=1, repeat=5) * 1e3, rust[cls]) for cls, call, fn in cases]
+    rows += [(f"{cls}.{call}", best_s(fn, number=1, repeat=3) * 1e3, None) for cls, call, fn in model_cases]
+    return rows
 
 
 def main():
@@ -105,7 +132,10 @@ def main():
         "|---|---|---|---|",
         f"| one `FlightController.step` (mode {mode}) | {us:.2f} us | | 5 us |",
     ]
-    lines += [f"| `{name}`, 10^6 samples | {ms:.1f} ms | {rust:.1f} ms | 20 ms |" for name, ms, rust in rows]
+    lines += [
+        f"| `{name}`, 10^6 samples | {ms:.1f} ms | {'' if rust is None else f'{rust:.1f} ms'} | 20 ms |"
+        for name, ms, rust in rows
+    ]
     table = "\n".join(lines) + "\n"
     print(table)
     if "--no-write" not in sys.argv:

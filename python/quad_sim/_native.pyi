@@ -340,6 +340,109 @@ def horizontal_acceleration(
 ) -> _F64:
     """(n, 2) earth-frame horizontal acceleration, m/s^2."""
 
+class DragVelocityFilter:
+    """Air-relative horizontal velocity (m/s, body frame) from the accelerometer's drag reading."""
+    def __init__(
+        self,
+        drag_per_rotor_speed: Optional[float] = None,
+        accel_noise_std_m_s2: Optional[float] = None,
+        velocity_process_std: Optional[float] = None,
+        bias_process_std: Optional[float] = None,
+        initial_std: Optional[Tuple[float, float]] = None,
+    ) -> None: ...
+    def update(
+        self,
+        accel_m_s2: Sequence[float],
+        roll_pitch_rad: Sequence[float],
+        body_rate_rad_s: Sequence[float],
+        vertical_speed_m_s: float,
+        rotor_speed_sum_rad_s: float,
+        dt_s: float,
+    ) -> Tuple[float, float]: ...
+    @property
+    def air_velocity_body_m_s(self) -> Tuple[float, float]: ...
+    @property
+    def accel_bias_m_s2(self) -> Tuple[float, float]: ...
+    def run(
+        self,
+        accel_m_s2: _ArrayLike,
+        roll_pitch_rad: _ArrayLike,
+        body_rate_rad_s: _ArrayLike,
+        vertical_speed_m_s: _ArrayLike,
+        rotor_speed_sum_rad_s: _ArrayLike,
+        dt_s: Union[float, _ArrayLike],
+    ) -> _F64:
+        """(n, 2) air velocities, m/s."""
+
+class WindPositionFilter:
+    """Earth position (m) and wind (m/s) from the air velocity and the camera's fixes."""
+    def __init__(
+        self,
+        fix_noise_std_m: Optional[float] = None,
+        position_process_std: Optional[float] = None,
+        wind_process_std: Optional[float] = None,
+        initial_std: Optional[Tuple[float, float]] = None,
+    ) -> None: ...
+    def predict(self, air_velocity_m_s: Sequence[float], dt_s: float) -> Tuple[float, float]: ...
+    def correct(self, fix_m: Sequence[float]) -> Tuple[float, float]: ...
+    @property
+    def position_m(self) -> Tuple[float, float]: ...
+    @property
+    def wind_m_s(self) -> Tuple[float, float]: ...
+    def run(self, air_velocity_m_s: _ArrayLike, fix_m: _ArrayLike, dt_s: Union[float, _ArrayLike]) -> Tuple[_F64, _F64]:
+        """(positions (n, 2) m, winds (n, 2) m/s); a fix row with a NaN: no fix."""
+
+class TorqueAttitudeKalman:
+    """Roll and pitch (rad) from the input torque, the gyro, the accelerometer (and its drag)."""
+    def __init__(
+        self,
+        gyro_noise_std_rad_s: Optional[float] = None,
+        accel_angle_noise_std_rad: Optional[float] = None,
+        angular_acceleration_std: Optional[float] = None,
+        gyro_bias_process_std: Optional[float] = None,
+        accel_noise_std_m_s2: Optional[float] = None,
+        air_velocity_process_std: Optional[float] = None,
+        initial_std: Optional[Tuple[float, float, float, float]] = None,
+    ) -> None: ...
+    def update(
+        self,
+        angular_acceleration_rad_s2: Sequence[float],
+        gyro_rad_s: Sequence[float],
+        accel_angle_rad: Sequence[float],
+        dt_s: float,
+        drag_accel_xy_m_s2: Optional[Sequence[float]] = None,
+        drag_rate_per_s: float = 0.0,
+    ) -> Tuple[float, float]: ...
+    def run(
+        self,
+        angular_acceleration_rad_s2: _ArrayLike,
+        gyro_rad_s: _ArrayLike,
+        accel_angle_rad: _ArrayLike,
+        dt_s: Union[float, _ArrayLike],
+        drag_accel_xy_m_s2: Optional[_ArrayLike] = None,
+        drag_rate_per_s: Optional[_ArrayLike] = None,
+    ) -> _F64:
+        """(n, 2) roll and pitch, rad."""
+
+class TorqueAttitudeComplementary:
+    """The complementary form of the torque-model attitude (time constants in s)."""
+    def __init__(self, rate_time_constant_s: float, angle_time_constant_s: float, bias_time_constant_s: float) -> None: ...
+    def update(
+        self,
+        angular_acceleration_rad_s2: Sequence[float],
+        gyro_rad_s: Sequence[float],
+        accel_angle_rad: Sequence[float],
+        dt_s: float,
+    ) -> Tuple[float, float]: ...
+    def run(
+        self,
+        angular_acceleration_rad_s2: _ArrayLike,
+        gyro_rad_s: _ArrayLike,
+        accel_angle_rad: _ArrayLike,
+        dt_s: Union[float, _ArrayLike],
+    ) -> _F64:
+        """(n, 2) roll and pitch, rad."""
+
 class RegressionDerivative:
     def __init__(self, sample_period_s: float, window: int = 3) -> None: ...
     def update(self, y: float) -> Optional[float]: ...

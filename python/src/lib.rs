@@ -7,6 +7,7 @@ mod arrays;
 mod dynamics;
 mod errors;
 mod estimators_angle;
+mod estimators_model;
 mod estimators_position;
 mod flight;
 mod identification;
@@ -62,6 +63,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<estimators_position::PyLowPassPosition>()?;
     m.add_class::<estimators_position::PyPositionComplementary>()?;
     m.add_class::<estimators_position::PyPositionKalman>()?;
+    m.add_class::<estimators_model::PyDragVelocity>()?;
+    m.add_class::<estimators_model::PyWindPosition>()?;
+    m.add_class::<estimators_model::PyTorqueKalman>()?;
+    m.add_class::<estimators_model::PyTorqueComplementary>()?;
     m.add_class::<regression::PyRegression>()?;
     m.add_class::<regression::PyTimedRegression>()?;
     m.add_function(wrap_pyfunction!(

@@ -229,6 +229,57 @@ def test_replay_writer(tmp_path):
         q.FlightLog("bad", [0.0], np.zeros((1, 2)), np.zeros((1, 3)))
 
 
+def test_model_based_estimators_over_arrays_and_stepwise():
+    # Cruising forward at 1 m/s through still air at hover thrust (the Rust doc example): the
+    # pitch whose gravity share balances the drag; the accelerometer reads the drag alone.
+    total = 4.0 * 3054.4
+    k = 0.2 / 0.4305 / total * total
+    pitch = math.asin(k * 1.0 / 9.81)
+    n = 400
+    accel = np.tile([-k, 0.0, 9.81], (n, 1))
+    angles = np.tile([0.0, pitch], (n, 1))
+    rates = np.zeros((n, 3))
+    v = q.DragVelocityFilter().run(accel, angles, rates, np.zeros(n), np.full(n, total), DT)
+    assert v.shape == (n, 2)
+    assert abs(v[-1, 0] - 1.0) < 0.05
+    stepwise = q.DragVelocityFilter()
+    for i in range(n):
+        u = stepwise.update(accel[i], angles[i], rates[i], 0.0, total, DT)
+    assert u == (v[-1, 0], v[-1, 1])
+    assert stepwise.air_velocity_body_m_s == u
+    with pytest.raises(q.EstimatorError, match="sample 3"):
+        bad = angles.copy()
+        bad[3, 0] = float("nan")
+        q.DragVelocityFilter().run(accel, bad, rates, np.zeros(n), np.full(n, total), DT)
+
+    # The wind: dead-reckoning on an air velocity of -2 m/s along x while the fixes stand still.
+    w = q.WindPositionFilter()
+    m = 4000
+    fixes = np.zeros((m, 2))
+    fixes[1::6] = np.nan  # some samples without a fix
+    pos, wind = w.run(np.tile([-2.0, 0.0], (m, 1)), fixes, DT)
+    assert pos.shape == wind.shape == (m, 2)
+    assert abs(wind[-1, 0] - 2.0) < 0.05 and abs(wind[-1, 1]) < 0.05
+    assert w.wind_m_s == (wind[-1, 0], wind[-1, 1])
+
+    # Attitude from the torque: held at 0.1 rad of roll at rest, the accelerometer's angle wins
+    # in the long run (the Rust doc example of the complementary form).
+    c = q.TorqueAttitudeComplementary(0.02, 1.0, 4.0)
+    z = np.zeros((20000, 2))
+    held = np.tile([0.1, 0.0], (20000, 1))
+    a = c.run(z, z, held, DT)
+    assert abs(a[-1, 0] - 0.1) < 1e-3
+    kf = q.TorqueAttitudeKalman()
+    b = kf.run(z[:500], z[:500], held[:500], DT, drag_accel_xy_m_s2=z[:500], drag_rate_per_s=np.ones(500))
+    assert b.shape == (500, 2) and np.all(np.isfinite(b))
+    one = q.TorqueAttitudeKalman()
+    for i in range(500):
+        r = one.update(z[i], z[i], held[i], DT, drag_accel_xy_m_s2=z[i], drag_rate_per_s=1.0)
+    assert r == (b[-1, 0], b[-1, 1])
+    with pytest.raises(ValueError, match="both"):
+        q.TorqueAttitudeKalman().run(z, z, held, DT, drag_accel_xy_m_s2=z)
+
+
 def test_stubs_match_the_module():
     stub = ast.parse((pathlib.Path(q.__file__).parent / "_native.pyi").read_text())
     classes = {n.name: n for n in stub.body if isinstance(n, ast.ClassDef)}

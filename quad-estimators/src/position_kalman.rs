@@ -323,8 +323,12 @@ impl PositionKalman {
         let (next, gain) = self.corrected(predicted, reading_m);
         check_result(&next)?;
         self.store(next);
-        let bits = |s: &[f32; 5]| [s[2].to_bits(), s[3].to_bits(), s[4].to_bits()];
-        if STEADY_GAIN && dt_s == self.period_s && bits(&next) == bits(&before) {
+        // The covariance unchanged bit for bit (as integers: no float compare, and no array
+        // compare, which becomes a `bcmp` call the firmware does not link).
+        let differ = |a: f32, b: f32| a.to_bits() ^ b.to_bits();
+        let changed =
+            differ(next[2], before[2]) | differ(next[3], before[3]) | differ(next[4], before[4]);
+        if STEADY_GAIN && dt_s == self.period_s && changed == 0 {
             self.steady_gain = Some(gain);
         }
         Ok(self.estimate())

@@ -23,6 +23,25 @@ fn need_dt(dt: Option<f32>) -> Result<f32, EstimatorError> {
     })
 }
 
+/// One sample of the drag filter from the bindings' f64 values.
+fn drag_sample(
+    accel_m_s2: [f64; 3],
+    roll_pitch_rad: [f64; 2],
+    body_rate_rad_s: [f64; 3],
+    vertical_speed_m_s: f64,
+    rotor_speed_sum_rad_s: f64,
+    dt_s: f32,
+) -> DragSample {
+    DragSample {
+        accel_m_s2: f32s(accel_m_s2),
+        roll_pitch_rad: f32s(roll_pitch_rad),
+        body_rate_rad_s: f32s(body_rate_rad_s),
+        vertical_speed_m_s: vertical_speed_m_s as f32,
+        rotor_speed_sum_rad_s: rotor_speed_sum_rad_s as f32,
+        dt_s,
+    }
+}
+
 fn sample_error(k: usize, e: EstimatorError) -> PyErr {
     errors::at_sample::<errors::EstimatorError>(k, e)
 }
@@ -79,17 +98,15 @@ impl PyDragVelocity {
         rotor_speed_sum_rad_s: f64,
         dt_s: f64,
     ) -> PyResult<(f64, f64)> {
-        let [u, v] = self
-            .inner
-            .update(&DragSample {
-                accel_m_s2: f32s(accel_m_s2),
-                roll_pitch_rad: f32s(roll_pitch_rad),
-                body_rate_rad_s: f32s(body_rate_rad_s),
-                vertical_speed_m_s: vertical_speed_m_s as f32,
-                rotor_speed_sum_rad_s: rotor_speed_sum_rad_s as f32,
-                dt_s: dt_s as f32,
-            })
-            .py()?;
+        let s = drag_sample(
+            accel_m_s2,
+            roll_pitch_rad,
+            body_rate_rad_s,
+            vertical_speed_m_s,
+            rotor_speed_sum_rad_s,
+            dt_s as f32,
+        );
+        let [u, v] = self.inner.update(&s).py()?;
         Ok((f64::from(u), f64::from(v)))
     }
 
@@ -137,14 +154,8 @@ impl PyDragVelocity {
         dt.check_len(n)?;
         let mut out = Vec::with_capacity(n);
         for k in 0..n {
-            let s = DragSample {
-                accel_m_s2: f32s(accel[k]),
-                roll_pitch_rad: f32s(angles[k]),
-                body_rate_rad_s: f32s(rates[k]),
-                vertical_speed_m_s: vz[k] as f32,
-                rotor_speed_sum_rad_s: sum[k] as f32,
-                dt_s: need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?,
-            };
+            let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
+            let s = drag_sample(accel[k], angles[k], rates[k], vz[k], sum[k], step);
             let v = self.inner.update(&s).map_err(|e| sample_error(k, e))?;
             out.push(f64s(v));
         }
@@ -313,6 +324,25 @@ fn torque_columns(
     })
 }
 
+/// A torque-model filter's `update` over the columns `c`, sample by sample; (n, 2) rad.
+fn run_torque<'py>(
+    py: Python<'py>,
+    c: &TorqueColumns,
+    dt_s: &Bound<'py, PyAny>,
+    mut update: impl FnMut(&TorqueAttitudeSample) -> Result<[f32; 2], EstimatorError>,
+) -> PyResult<Arr2<'py>> {
+    let dt = Dt::from_arg(Some(dt_s))?;
+    dt.check_len(c.n)?;
+    let mut out = Vec::with_capacity(c.n);
+    for k in 0..c.n {
+        let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
+        let d = c.drag.as_ref().map(|(a, r)| (a[k], r[k]));
+        let s = torque_sample(c.alpha[k], c.gyro[k], c.angle[k], d, step);
+        out.push(f64s(update(&s).map_err(|e| sample_error(k, e))?));
+    }
+    Ok(out2(py, out))
+}
+
 /// Roll and pitch from the input torque (thesis chapter 7), a Kalman filter per axis on the
 /// modelled angular acceleration (rad/s^2, from the commanded rotor speeds), the gyro (rad/s),
 /// the accelerometer's angle (rad, weakly) and, when given, the accelerometer as a drag sensor
@@ -420,16 +450,7 @@ impl PyTorqueKalman {
             &accel_angle_rad,
             drag,
         )?;
-        let dt = Dt::from_arg(Some(dt_s))?;
-        dt.check_len(c.n)?;
-        let mut out = Vec::with_capacity(c.n);
-        for k in 0..c.n {
-            let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
-            let d = c.drag.as_ref().map(|(a, r)| (a[k], r[k]));
-            let s = torque_sample(c.alpha[k], c.gyro[k], c.angle[k], d, step);
-            out.push(f64s(self.inner.update(&s).map_err(|e| sample_error(k, e))?));
-        }
-        Ok(out2(py, out))
+        run_torque(py, &c, dt_s, |s| self.inner.update(s))
     }
 }
 
@@ -495,14 +516,6 @@ impl PyTorqueComplementary {
             &accel_angle_rad,
             None,
         )?;
-        let dt = Dt::from_arg(Some(dt_s))?;
-        dt.check_len(c.n)?;
-        let mut out = Vec::with_capacity(c.n);
-        for k in 0..c.n {
-            let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
-            let s = torque_sample(c.alpha[k], c.gyro[k], c.angle[k], None, step);
-            out.push(f64s(self.inner.update(&s).map_err(|e| sample_error(k, e))?));
-        }
-        Ok(out2(py, out))
+        run_torque(py, &c, dt_s, |s| self.inner.update(s))
     }
 }

@@ -267,7 +267,7 @@ pub fn lost_motor(seed: u64) -> Result<LostMotorEffect, SimError> {
 
 /// The fault experiments' summary rows (seed `seed`): the claims where the model
 /// reaches them. The 30 % weak motor twice: with the default gains without a claim (not
-/// handled: quad-control's README, "Faults"), and with [`attitude_integrator_models`] with the
+/// handled: quad-control's README, "Faults"), and with `attitude_integrator_models` with the
 /// issue's claim (within 0.3 m).
 ///
 /// # Errors

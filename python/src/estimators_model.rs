@@ -42,6 +42,11 @@ fn drag_sample(
     }
 }
 
+/// An `(x, y)` of f32 as Python's pair of floats (exact).
+fn pair([x, y]: [f32; 2]) -> (f64, f64) {
+    (f64::from(x), f64::from(y))
+}
+
 fn sample_error(k: usize, e: EstimatorError) -> PyErr {
     errors::at_sample::<errors::EstimatorError>(k, e)
 }
@@ -106,22 +111,19 @@ impl PyDragVelocity {
             rotor_speed_sum_rad_s,
             dt_s as f32,
         );
-        let [u, v] = self.inner.update(&s).py()?;
-        Ok((f64::from(u), f64::from(v)))
+        self.inner.update(&s).py().map(pair)
     }
 
     /// The body-frame air velocity `(u, v)`, m/s.
     #[getter]
     fn air_velocity_body_m_s(&self) -> (f64, f64) {
-        let [u, v] = self.inner.air_velocity_body_m_s();
-        (f64::from(u), f64::from(v))
+        pair(self.inner.air_velocity_body_m_s())
     }
 
     /// The accelerometer's x and y bias, m/s^2.
     #[getter]
     fn accel_bias_m_s2(&self) -> (f64, f64) {
-        let [x, y] = self.inner.accel_bias_m_s2();
-        (f64::from(x), f64::from(y))
+        pair(self.inner.accel_bias_m_s2())
     }
 
     /// The filter over arrays: accelerometer (n, 3) m/s^2, roll and pitch (n, 2) rad, body
@@ -201,31 +203,27 @@ impl PyWindPosition {
     /// Prediction over dt (s) with the earth-frame air velocity `(vx, vy)` (m/s); the position
     /// (m).
     fn predict(&mut self, air_velocity_m_s: [f64; 2], dt_s: f64) -> PyResult<(f64, f64)> {
-        let [x, y] = self
-            .inner
+        self.inner
             .predict(f32s(air_velocity_m_s), dt_s as f32)
-            .py()?;
-        Ok((f64::from(x), f64::from(y)))
+            .py()
+            .map(pair)
     }
 
     /// Correction with a camera fix `(x, y)` (m); the position (m).
     fn correct(&mut self, fix_m: [f64; 2]) -> PyResult<(f64, f64)> {
-        let [x, y] = self.inner.correct(f32s(fix_m)).py()?;
-        Ok((f64::from(x), f64::from(y)))
+        self.inner.correct(f32s(fix_m)).py().map(pair)
     }
 
     /// The position `(x, y)`, m.
     #[getter]
     fn position_m(&self) -> (f64, f64) {
-        let [x, y] = self.inner.position_m();
-        (f64::from(x), f64::from(y))
+        pair(self.inner.position_m())
     }
 
     /// The wind `(x, y)`, m/s.
     #[getter]
     fn wind_m_s(&self) -> (f64, f64) {
-        let [x, y] = self.inner.wind_m_s();
-        (f64::from(x), f64::from(y))
+        pair(self.inner.wind_m_s())
     }
 
     /// The filter over arrays: earth air velocities (n, 2) m/s, fixes (n, 2) m (a row with a
@@ -414,8 +412,7 @@ impl PyTorqueKalman {
             drag_accel_xy_m_s2.map(|a| (a, drag_rate_per_s)),
             dt_s as f32,
         );
-        let [r, p] = self.inner.update(&s).py()?;
-        Ok((f64::from(r), f64::from(p)))
+        self.inner.update(&s).py().map(pair)
     }
 
     /// The filter over arrays: angular accelerations (n, 2) rad/s^2, gyro rates (n, 2) rad/s,
@@ -497,8 +494,7 @@ impl PyTorqueComplementary {
             None,
             dt_s as f32,
         );
-        let [r, p] = self.inner.update(&s).py()?;
-        Ok((f64::from(r), f64::from(p)))
+        self.inner.update(&s).py().map(pair)
     }
 
     /// Over arrays, as `TorqueAttitudeKalman.run` without the drag reading; (n, 2) rad.

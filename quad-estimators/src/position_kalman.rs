@@ -345,12 +345,8 @@ impl PositionKalman {
         dt_s: f32,
         [k0, k1]: [f32; 2],
     ) -> Result<PositionVelocity, EstimatorError> {
-        let pos0 = self.pos + dt_s * self.vel + 0.5 * dt_s * dt_s * accel_m_s2;
-        let vel0 = self.vel + dt_s * accel_m_s2;
-        let h = self.config.camera.scale;
-        let y = reading_m - self.config.camera.offset_m - h * pos0;
-        let pos = pos0 + k0 * y;
-        let vel = vel0 + k1 * y;
+        let [pos0, vel0] = self.moved(accel_m_s2, dt_s);
+        let [pos, vel] = self.innovated([pos0, vel0], [k0, k1], reading_m);
         check_result(&[pos0, vel0, pos, vel])?;
         self.pos = pos;
         self.vel = vel;
@@ -381,12 +377,28 @@ impl PositionKalman {
         } else {
             self.config.process_noise(dt_s)
         };
-        let pos = self.pos + dt_s * self.vel + 0.5 * dt_s * dt_s * accel_m_s2;
-        let vel = self.vel + dt_s * accel_m_s2;
+        let [pos, vel] = self.moved(accel_m_s2, dt_s);
         let p00 = self.p00 + 2.0 * dt_s * self.p01 + dt_s * dt_s * self.p11 + q0;
         let p01 = self.p01 + dt_s * self.p11 + q1;
         let p11 = self.p11 + q2;
         [pos, vel, p00, p01, p11]
+    }
+
+    /// The estimate moved over `dt_s` with `accel_m_s2`: the prediction's position and
+    /// velocity.
+    fn moved(&self, accel_m_s2: f32, dt_s: f32) -> [f32; 2] {
+        [
+            self.pos + dt_s * self.vel + 0.5 * dt_s * dt_s * accel_m_s2,
+            self.vel + dt_s * accel_m_s2,
+        ]
+    }
+
+    /// The estimate `[pos, vel]` corrected by the camera reading `reading_m` with the gain
+    /// `[k0, k1]`.
+    fn innovated(&self, [pos, vel]: [f32; 2], [k0, k1]: [f32; 2], reading_m: f32) -> [f32; 2] {
+        let h = self.config.camera.scale;
+        let y = reading_m - self.config.camera.offset_m - h * pos;
+        [pos + k0 * y, vel + k1 * y]
     }
 
     /// `state` corrected by the camera reading `reading_m` (checked), not stored, and the gain
@@ -394,12 +406,10 @@ impl PositionKalman {
     fn corrected(&self, state: [f32; 5], reading_m: f32) -> ([f32; 5], [f32; 2]) {
         let [pos0, vel0, p00_0, p01_0, p11_0] = state;
         let h = self.config.camera.scale;
-        let y = reading_m - self.config.camera.offset_m - h * pos0;
         let s = h * h * p00_0 + self.r;
         let k0 = h * p00_0 / s;
         let k1 = h * p01_0 / s;
-        let pos = pos0 + k0 * y;
-        let vel = vel0 + k1 * y;
+        let [pos, vel] = self.innovated([pos0, vel0], [k0, k1], reading_m);
         // Joseph: A = I - K H = [[1 - k0 h, 0], [-k1 h, 1]].
         let a00 = 1.0 - k0 * h;
         let a10 = -k1 * h;

@@ -88,7 +88,7 @@ def runs_ms():
         ("RegressionDerivative", "run(y)", lambda: q.RegressionDerivative(0.04).run(fix)),
         ("TimedRegressionDerivative", "run(y, dt)", lambda: q.TimedRegressionDerivative().run(fix, jittered_dt)),
     ]
-    # The model-based estimators of issue 17 (no Rust loop beside them in python/reference).
+    # The model-based estimators of issue 17, on columns built from the same samples.
     total = 4.0 * 3054.4
     accel3 = np.column_stack([accel, -accel, 9.81 + accel])
     angles = 0.05 * np.column_stack([rate, -rate])
@@ -115,7 +115,7 @@ def runs_ms():
     ]
     rust = rust_loops_ms({"rate": rate, "accel": accel, "fix": fix, "dt": jittered_dt})
     rows = [(f"{cls}.{call}", best_s(fn, number=1, repeat=5) * 1e3, rust[cls]) for cls, call, fn in cases]
-    rows += [(f"{cls}.{call}", best_s(fn, number=1, repeat=3) * 1e3, None) for cls, call, fn in model_cases]
+    rows += [(f"{cls}.{call}", best_s(fn, number=1, repeat=5) * 1e3, rust[cls]) for cls, call, fn in model_cases]
     return rows
 
 

@@ -5,6 +5,7 @@ use std::borrow::Cow;
 use numpy::ndarray::Array2;
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods,
+    PyReadwriteArray2,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -22,8 +23,12 @@ pub(crate) fn slice<'a>(a: &'a In1<'_>) -> Cow<'a, [f64]> {
     }
 }
 
-/// The rows of an `(n, K)` input as `[f64; K]`; `name` is the argument's name for the error.
-pub(crate) fn rows<const K: usize>(a: &In2<'_>, name: &str) -> PyResult<Vec<[f64; K]>> {
+/// The rows of an `(n, K)` input as `[f64; K]`, borrowed when the array is C-contiguous (numpy's
+/// default), copied otherwise; `name` is the argument's name for the error.
+pub(crate) fn rows<'a, const K: usize>(
+    a: &'a In2<'_>,
+    name: &str,
+) -> PyResult<Cow<'a, [[f64; K]]>> {
     let v = a.as_array();
     if v.ncols() != K {
         return Err(PyValueError::new_err(format!(
@@ -31,10 +36,16 @@ pub(crate) fn rows<const K: usize>(a: &In2<'_>, name: &str) -> PyResult<Vec<[f64
             v.shape()
         )));
     }
-    Ok(v.rows()
-        .into_iter()
-        .map(|r| core::array::from_fn(|i| r[i]))
-        .collect())
+    if let Ok(flat) = a.as_slice() {
+        // ncols == K, so the flat data is whole rows.
+        return Ok(Cow::Borrowed(flat.as_chunks::<K>().0));
+    }
+    Ok(Cow::Owned(
+        v.rows()
+            .into_iter()
+            .map(|r| core::array::from_fn(|i| r[i]))
+            .collect(),
+    ))
 }
 
 /// Checks that every input of an array run has the length of the first.
@@ -67,6 +78,22 @@ pub(crate) fn out2<const K: usize>(
     Array2::from_shape_vec((n, K), flat)
         .map(|a| a.into_pyarray(py))
         .unwrap_or_else(|_| PyArray2::zeros(py, (0, K), false))
+}
+
+/// A new float64 `(n, K)` array of zeros from numpy's allocator (as [`zeros`]), for a run to
+/// write its rows into.
+pub(crate) fn zeros2<const K: usize>(py: Python<'_>, n: usize) -> Bound<'_, PyArray2<f64>> {
+    PyArray2::zeros(py, (n, K), false)
+}
+
+/// The rows of an array from [`zeros2`] (C-contiguous by construction), to write into.
+pub(crate) fn rows_mut<'a, const K: usize>(
+    w: &'a mut PyReadwriteArray2<'_, f64>,
+) -> PyResult<&'a mut [[f64; K]]> {
+    let flat = w
+        .as_slice_mut()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(flat.as_chunks_mut::<K>().0)
 }
 
 /// `[f32; K]` from `[f64; K]` (the firmware path is f32; the cast rounds to nearest).

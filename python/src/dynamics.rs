@@ -112,7 +112,7 @@ impl PyPlant {
     ) -> PyResult<Bound<'py, PyDict>> {
         let commands = rows::<4>(&motor_speed_rad_s, "motor_speed_rad_s")?;
         let mut states = Vec::with_capacity(commands.len());
-        for (k, c) in commands.into_iter().enumerate() {
+        for (k, &c) in commands.iter().enumerate() {
             self.state = self
                 .model
                 .step(&self.state, &Input::MotorSpeedRadS(c), dt_s)

@@ -504,7 +504,7 @@ pub(crate) fn accel_tilt<'py>(
     let a = crate::arrays::rows::<3>(&accel_g, "accel_g")?;
     let mut roll = Vec::with_capacity(a.len());
     let mut pitch = Vec::with_capacity(a.len());
-    for (k, [x, y, z]) in a.into_iter().enumerate() {
+    for (k, &[x, y, z]) in a.iter().enumerate() {
         let t = quad_sim::estimators::AccelTilt::from_accel(x as f32, y as f32, z as f32)
             .map_err(|e| errors::at_sample::<errors::EstimatorError>(k, e))?;
         roll.push(f64::from(t.roll_rad));

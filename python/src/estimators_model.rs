@@ -4,7 +4,9 @@
 //! fixes, and roll and pitch from the input torque. SI inside (m, m/s, m/s^2, rad, rad/s, s);
 //! f32, as on the drone.
 
-use numpy::PyArray2;
+use std::borrow::Cow;
+
+use numpy::{PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use quad_sim::estimators::{
     DragReading, DragSample, DragVelocityConfig, DragVelocityFilter, EstimatorError,
@@ -12,7 +14,7 @@ use quad_sim::estimators::{
     WindPositionConfig, WindPositionFilter,
 };
 
-use crate::arrays::{Dt, In1, In2, f32s, f64s, out2, rows, same_len, slice};
+use crate::arrays::{Dt, In1, In2, f32s, f64s, rows, rows_mut, same_len, slice, zeros2};
 use crate::errors::{self, IntoPyErr};
 
 type Arr2<'py> = Bound<'py, PyArray2<f64>>;
@@ -154,14 +156,17 @@ impl PyDragVelocity {
         ])?;
         let dt = Dt::from_arg(Some(dt_s))?;
         dt.check_len(n)?;
-        let mut out = Vec::with_capacity(n);
-        for k in 0..n {
-            let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
-            let s = drag_sample(accel[k], angles[k], rates[k], vz[k], sum[k], step);
-            let v = self.inner.update(&s).map_err(|e| sample_error(k, e))?;
-            out.push(f64s(v));
+        let out = zeros2::<2>(py, n);
+        {
+            let mut w = out.readwrite();
+            let o = rows_mut::<2>(&mut w)?;
+            for k in 0..n {
+                let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
+                let s = drag_sample(accel[k], angles[k], rates[k], vz[k], sum[k], step);
+                o[k] = f64s(self.inner.update(&s).map_err(|e| sample_error(k, e))?);
+            }
         }
-        Ok(out2(py, out))
+        Ok(out)
     }
 }
 
@@ -241,23 +246,27 @@ impl PyWindPosition {
         let n = same_len(&[("air_velocity_m_s", air.len()), ("fix_m", fixes.len())])?;
         let dt = Dt::from_arg(Some(dt_s))?;
         dt.check_len(n)?;
-        let (mut pos, mut wind) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        for k in 0..n {
-            let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
-            let mut p = self
-                .inner
-                .predict(f32s(air[k]), step)
-                .map_err(|e| sample_error(k, e))?;
-            if !fixes[k].iter().any(|v| v.is_nan()) {
-                p = self
+        let (pos, wind) = (zeros2::<2>(py, n), zeros2::<2>(py, n));
+        {
+            let (mut wp, mut ww) = (pos.readwrite(), wind.readwrite());
+            let (op, ow) = (rows_mut::<2>(&mut wp)?, rows_mut::<2>(&mut ww)?);
+            for k in 0..n {
+                let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
+                let mut p = self
                     .inner
-                    .correct(f32s(fixes[k]))
+                    .predict(f32s(air[k]), step)
                     .map_err(|e| sample_error(k, e))?;
+                if !fixes[k].iter().any(|v| v.is_nan()) {
+                    p = self
+                        .inner
+                        .correct(f32s(fixes[k]))
+                        .map_err(|e| sample_error(k, e))?;
+                }
+                op[k] = f64s(p);
+                ow[k] = f64s(self.inner.wind_m_s());
             }
-            pos.push(f64s(p));
-            wind.push(f64s(self.inner.wind_m_s()));
         }
-        Ok((out2(py, pos), out2(py, wind)))
+        Ok((pos, wind))
     }
 }
 
@@ -281,26 +290,29 @@ fn torque_sample(
     }
 }
 
+/// Rows of `(n, K)` values, borrowed from a C-contiguous array or copied.
+type Rows<'a, const K: usize> = Cow<'a, [[f64; K]]>;
+
 /// The columns of a torque-model run, checked to one length.
-struct TorqueColumns {
-    alpha: Vec<[f64; 2]>,
-    gyro: Vec<[f64; 2]>,
-    angle: Vec<[f64; 2]>,
-    drag: Option<(Vec<[f64; 2]>, Vec<f64>)>,
+struct TorqueColumns<'a> {
+    alpha: Rows<'a, 2>,
+    gyro: Rows<'a, 2>,
+    angle: Rows<'a, 2>,
+    drag: Option<(Rows<'a, 2>, Cow<'a, [f64]>)>,
     n: usize,
 }
 
-fn torque_columns(
-    alpha: &In2<'_>,
-    gyro: &In2<'_>,
-    angle: &In2<'_>,
-    drag: Option<(&In2<'_>, &In1<'_>)>,
-) -> PyResult<TorqueColumns> {
+fn torque_columns<'a>(
+    alpha: &'a In2<'_>,
+    gyro: &'a In2<'_>,
+    angle: &'a In2<'_>,
+    drag: Option<(&'a In2<'_>, &'a In1<'_>)>,
+) -> PyResult<TorqueColumns<'a>> {
     let alpha = rows::<2>(alpha, "angular_acceleration_rad_s2")?;
     let gyro = rows::<2>(gyro, "gyro_rad_s")?;
     let angle = rows::<2>(angle, "accel_angle_rad")?;
     let drag = match drag {
-        Some((a, k)) => Some((rows::<2>(a, "drag_accel_xy_m_s2")?, slice(k).into_owned())),
+        Some((a, k)) => Some((rows::<2>(a, "drag_accel_xy_m_s2")?, slice(k))),
         None => None,
     };
     let mut lens = vec![
@@ -325,20 +337,24 @@ fn torque_columns(
 /// A torque-model filter's `update` over the columns `c`, sample by sample; (n, 2) rad.
 fn run_torque<'py>(
     py: Python<'py>,
-    c: &TorqueColumns,
+    c: &TorqueColumns<'_>,
     dt_s: &Bound<'py, PyAny>,
     mut update: impl FnMut(&TorqueAttitudeSample) -> Result<[f32; 2], EstimatorError>,
 ) -> PyResult<Arr2<'py>> {
     let dt = Dt::from_arg(Some(dt_s))?;
     dt.check_len(c.n)?;
-    let mut out = Vec::with_capacity(c.n);
-    for k in 0..c.n {
-        let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
-        let d = c.drag.as_ref().map(|(a, r)| (a[k], r[k]));
-        let s = torque_sample(c.alpha[k], c.gyro[k], c.angle[k], d, step);
-        out.push(f64s(update(&s).map_err(|e| sample_error(k, e))?));
+    let out = zeros2::<2>(py, c.n);
+    {
+        let mut w = out.readwrite();
+        let o = rows_mut::<2>(&mut w)?;
+        for k in 0..c.n {
+            let step = need_dt(dt.at(k)).map_err(|e| sample_error(k, e))?;
+            let d = c.drag.as_ref().map(|(a, r)| (a[k], r[k]));
+            let s = torque_sample(c.alpha[k], c.gyro[k], c.angle[k], d, step);
+            o[k] = f64s(update(&s).map_err(|e| sample_error(k, e))?);
+        }
     }
-    Ok(out2(py, out))
+    Ok(out)
 }
 
 /// Roll and pitch from the input torque (thesis chapter 7), a Kalman filter per axis on the

@@ -29,7 +29,7 @@ fn optional<const K: usize>(
     a.map(|a| {
         let r = rows::<K>(&a, name)?;
         same_len(&[("time_s", n), (name, r.len())])?;
-        Ok(r)
+        Ok(r.into_owned())
     })
     .transpose()
 }

@@ -552,7 +552,7 @@ pub(crate) fn specific_force_body<'py>(
     same_len(&[("accel_earth_m_s2", a.len()), ("euler_rad", e.len())])?;
     let f = a
         .iter()
-        .zip(&e)
+        .zip(e.iter())
         .map(|(a, e)| {
             quad_sim::sensors::specific_force_body(*a, &EulerAngles::new(e[0], e[1], e[2]))
         })

@@ -217,7 +217,7 @@ impl DragVelocityFilter {
         check_acceleration(vertical_speed_m_s)?;
         let [u, v] = self.air_velocity_body_m_s();
         let r = rotation(roll_pitch_rad, yaw_rad);
-        let w = body_vertical(&r, u, v, vertical_speed_m_s);
+        let w = body_vertical(r[2], u, v, vertical_speed_m_s);
         Ok([
             r[0][0] * u + r[0][1] * v + r[0][2] * w,
             r[1][0] * u + r[1][1] * v + r[1][2] * w,
@@ -255,29 +255,25 @@ impl DragVelocityFilter {
         let [phi, theta] = s.roll_pitch_rad;
         let [p, q, r] = s.body_rate_rad_s;
         let [u, v] = self.air_velocity_body_m_s();
-        let rot = rotation(s.roll_pitch_rad, 0.0);
-        let w = body_vertical(&rot, u, v, s.vertical_speed_m_s);
+        // The earth z row of the rotation, which alone gives `w` (yaw does not enter it).
+        let (sf, cf) = phi.sin_cos();
+        let (st, ct) = theta.sin_cos();
+        let up = [-st, ct * sf, ct * cf];
+        let w = body_vertical(up, u, v, s.vertical_speed_m_s);
         let g = GRAVITY_M_S2;
-        let forcing = [
-            g * theta.sin() + (r * v - q * w),
-            -g * theta.cos() * phi.sin() + (p * w - r * u),
-        ];
+        let forcing = [g * st + (r * v - q * w), -g * ct * sf + (p * w - r * u)];
         let dt = s.dt_s;
         // exp(-k dt) and its integral (1 - exp(-k dt)) / k, the latter -> dt as k -> 0.
         let decay = (-k * dt).exp();
         let gain = if k * dt > 1e-6 { (1.0 - decay) / k } else { dt };
         let q_noise = [
-            [c.velocity_process_std * c.velocity_process_std * dt, 0.0],
-            [0.0, c.bias_process_std * c.bias_process_std * dt],
+            c.velocity_process_std * c.velocity_process_std * dt,
+            c.bias_process_std * c.bias_process_std * dt,
         ];
         let noise = c.accel_noise_std_m_s2 * c.accel_noise_std_m_s2;
         let mut next = self.axes;
         for (axis, kf) in next.iter_mut().enumerate() {
-            kf.predict(
-                [[decay, 0.0], [0.0, 1.0]],
-                [gain * forcing[axis], 0.0],
-                q_noise,
-            )?;
+            kf.predict([decay, 0.0], [gain * forcing[axis], 0.0], q_noise)?;
             kf.correct(s.accel_m_s2[axis], [-k, 1.0], noise)?;
         }
         self.axes = next;
@@ -310,9 +306,10 @@ fn rotation([phi, theta]: [f32; 2], psi: f32) -> [[f32; 3]; 3] {
 }
 
 /// The body z velocity `w` that, with `(u, v)`, gives the earth vertical speed `vz`
-/// (`vz = R[2] . (u, v, w)`; `R[2][2] = cos(theta) cos(phi) >= cos(1.4)^2 > 0`).
-fn body_vertical(r: &[[f32; 3]; 3], u: f32, v: f32, vz: f32) -> f32 {
-    (vz - r[2][0] * u - r[2][1] * v) / r[2][2]
+/// (`vz = R[2] . (u, v, w)`, `up` the rotation's row `R[2]`;
+/// `R[2][2] = cos(theta) cos(phi) >= cos(1.4)^2 > 0`).
+fn body_vertical(up: [f32; 3], u: f32, v: f32, vz: f32) -> f32 {
+    (vz - up[0] * u - up[1] * v) / up[2]
 }
 
 /// Noise numbers of a [`WindPositionFilter`] (SI).
@@ -436,16 +433,12 @@ impl WindPositionFilter {
         }
         let c = &self.config;
         let q = [
-            [c.position_process_std * c.position_process_std * dt_s, 0.0],
-            [0.0, c.wind_process_std * c.wind_process_std * dt_s],
+            c.position_process_std * c.position_process_std * dt_s,
+            c.wind_process_std * c.wind_process_std * dt_s,
         ];
         let mut next = self.axes;
         for (axis, kf) in next.iter_mut().enumerate() {
-            kf.predict(
-                [[1.0, dt_s], [0.0, 1.0]],
-                [air_velocity_m_s[axis] * dt_s, 0.0],
-                q,
-            )?;
+            kf.predict([1.0, dt_s], [air_velocity_m_s[axis] * dt_s, 0.0], q)?;
         }
         self.axes = next;
         Ok(self.position_m())

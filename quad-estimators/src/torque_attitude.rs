@@ -313,24 +313,27 @@ impl TorqueAttitudeKalman {
             // accelerates toward body -y, a pitch toward body +x.
             let tilt_gain = if axis == 0 { -g * gain } else { g * gain };
             kf.predict(
-                [
-                    [1.0, dt, 0.0, 0.0],
-                    [0.0, 1.0, 0.0, 0.0],
-                    [0.0, 0.0, 1.0, 0.0],
-                    [tilt_gain, 0.0, 0.0, decay],
+                &[
+                    (0, 0, 1.0),
+                    (0, 1, dt),
+                    (1, 1, 1.0),
+                    (2, 2, 1.0),
+                    (3, 0, tilt_gain),
+                    (3, 3, decay),
                 ],
                 [0.5 * dt * dt * alpha, dt * alpha, 0.0, 0.0],
                 q,
             )?;
-            kf.correct(s.gyro_rad_s[axis], [0.0, 1.0, 1.0, 0.0], r_gyro)?;
+            kf.correct(s.gyro_rad_s[axis], &[(1, 1.0), (2, 1.0)], r_gyro)?;
             if let Some(d) = s.drag {
                 // Roll's velocity is body y, pitch's body x.
                 let a = d.accel_xy_m_s2[1 - axis];
-                kf.correct(a, [0.0, 0.0, 0.0, -k], r_drag)?;
+                kf.correct(a, &[(3, -k)], r_drag)?;
             }
             if let Some(a) = s.accel_angle_rad {
-                kf.correct(a[axis], [1.0, 0.0, 0.0, 0.0], r_accel)?;
+                kf.correct(a[axis], &[(0, 1.0)], r_accel)?;
             }
+            kf.settle();
         }
         self.axes = next;
         Ok(self.angles_rad())

@@ -14,10 +14,12 @@ use quad_sim::control::{FlightConfig, FlightController, ImuSample, SetPoints};
 use quad_sim::dynamics::{ArDrone, Input, Model};
 use quad_sim::estimators::{
     AlphaComplementaryFilter, AngleBiasKalman, AngleBiasKalmanConfig, ArDroneKalman,
-    ArDroneKalmanConfig, ComplementaryFilter, EstimatorError, HighPassGyroIntegrator, LowPass,
-    LowPassDerivative, LowPassPositionFilter, PositionComplementaryConfig,
-    PositionComplementaryFilter, PositionKalman, PositionKalmanConfig, RegressionDerivative,
-    TimedRegressionDerivative,
+    ArDroneKalmanConfig, ComplementaryFilter, DragSample, DragVelocityConfig, DragVelocityFilter,
+    EstimatorError, HighPassGyroIntegrator, LowPass, LowPassDerivative, LowPassPositionFilter,
+    PositionComplementaryConfig, PositionComplementaryFilter, PositionKalman, PositionKalmanConfig,
+    RegressionDerivative, TimedRegressionDerivative, TorqueAttitudeComplementary,
+    TorqueAttitudeConfig, TorqueAttitudeKalman, TorqueAttitudeSample, WindPositionConfig,
+    WindPositionFilter,
 };
 use quad_sim::sensors::{AllanDeviation, Gyro, GyroConfig, NoiseRng, TauGrid, identify_gyro_noise};
 use serde_json::{Value, json};
@@ -412,7 +414,91 @@ fn bench(dir: &std::path::Path) -> Result<Value, Box<dyn std::error::Error>> {
             Ok(out[0] as f32)
         })?),
     );
+    model_loops(&rate, &accel, &fix, &mut t)?;
     Ok(Value::Object(t))
+}
+
+/// The model-based estimators' loops (issue 17) over the bench's model samples, which
+/// python/benches/bench.py builds from the same columns: accelerometer `(a, -a, 9.81 + a)`,
+/// angles `0.05 (rate, -rate)`, body rates `(rate, -rate, rate)`, no vertical speed, the hover's
+/// rotor-speed sum; fixes `(fix, -fix)` but none on every sixth sample from the second; the torque
+/// filters take the angles as their angular acceleration, gyro and accelerometer angle.
+fn model_loops(
+    rate: &[f32],
+    accel: &[f32],
+    fix: &[f32],
+    t: &mut serde_json::Map<String, Value>,
+) -> Result<(), EstimatorError> {
+    let dt = 0.005;
+    let n = rate.len();
+    let angles: Vec<[f32; 2]> = rate.iter().map(|&r| [0.05 * r, -(0.05 * r)]).collect();
+    let mut out = vec![[0.0f64; 2]; n];
+    let mut out2 = vec![[0.0f64; 2]; n];
+    let pair = |[x, y]: [f32; 2]| [f64::from(x), f64::from(y)];
+    let mut d = DragVelocityFilter::new(DragVelocityConfig::default())?;
+    t.insert(
+        "DragVelocityFilter".into(),
+        json!(best_ms(|| {
+            for i in 0..n {
+                let s = DragSample {
+                    accel_m_s2: [accel[i], -accel[i], 9.81 + accel[i]],
+                    roll_pitch_rad: angles[i],
+                    body_rate_rad_s: [rate[i], -rate[i], rate[i]],
+                    vertical_speed_m_s: 0.0,
+                    rotor_speed_sum_rad_s: 4.0 * 3054.4,
+                    dt_s: dt,
+                };
+                out[i] = pair(d.update(&s)?);
+            }
+            std::hint::black_box(&out);
+            Ok(d.air_velocity_body_m_s()[0])
+        })?),
+    );
+    let mut w = WindPositionFilter::new(WindPositionConfig::default())?;
+    t.insert(
+        "WindPositionFilter".into(),
+        json!(best_ms(|| {
+            for i in 0..n {
+                let mut p = w.predict(angles[i], dt)?;
+                if i % 6 != 1 {
+                    p = w.correct([fix[i], -fix[i]])?;
+                }
+                (out[i], out2[i]) = (pair(p), pair(w.wind_m_s()));
+            }
+            std::hint::black_box((&out, &out2));
+            Ok(w.position_m()[0])
+        })?),
+    );
+    let torque = |a: [f32; 2]| TorqueAttitudeSample {
+        angular_acceleration_rad_s2: a,
+        gyro_rad_s: a,
+        accel_angle_rad: Some(a),
+        drag: None,
+        dt_s: dt,
+    };
+    let mut k = TorqueAttitudeKalman::new(TorqueAttitudeConfig::default())?;
+    t.insert(
+        "TorqueAttitudeKalman".into(),
+        json!(best_ms(|| {
+            for i in 0..n {
+                out[i] = pair(k.update(&torque(angles[i]))?);
+            }
+            std::hint::black_box(&out);
+            Ok(k.angles_rad()[0])
+        })?),
+    );
+    let mut c = TorqueAttitudeComplementary::new(0.02, 1.0, 4.0)?;
+    t.insert(
+        "TorqueAttitudeComplementary".into(),
+        json!(best_ms(|| {
+            for i in 0..n {
+                out[i] = pair(c.update(&torque(angles[i]))?);
+            }
+            std::hint::black_box(&out);
+            Ok(c.angles_rad()[0])
+        })?),
+    );
+    Ok(())
 }
 
 fn main() {

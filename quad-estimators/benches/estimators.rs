@@ -1,5 +1,6 @@
-//! Cost of one step of each estimator (the firmware runs the local ones at 200 Hz).
-//! Run: `cargo bench -p quad-estimators`.
+//! Cost of one step of each estimator (the firmware runs the local ones at 200 Hz), the
+//! model-based ones of chapter 7 included. Run: `bash quad-estimators/benches/estimators.sh`
+//! (writes docs/results.md, section `estimator-steps`), or `cargo bench -p quad-estimators`.
 
 use core::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -51,6 +52,58 @@ fn benches(c: &mut Criterion) {
     .unwrap();
     c.bench_function("position_complementary_step", |b| {
         b.iter(|| pc.step(black_box(2.0), black_box(0.1)).unwrap())
+    });
+    model_based(c);
+}
+
+/// The model-based estimators, on a sample of a hover with a little rotation, so that every
+/// term of their models is exercised.
+fn model_based(c: &mut Criterion) {
+    let dt = 0.005_f32;
+    let mut dv = DragVelocityFilter::new(DragVelocityConfig::default()).unwrap();
+    let drag = DragSample {
+        accel_m_s2: [-0.1, 0.05, 9.81],
+        roll_pitch_rad: [0.02, 0.03],
+        body_rate_rad_s: [0.01, -0.02, 0.005],
+        vertical_speed_m_s: 0.01,
+        rotor_speed_sum_rad_s: 4.0 * 3054.4,
+        dt_s: dt,
+    };
+    c.bench_function("drag_velocity_update", |b| {
+        b.iter(|| dv.update(black_box(&drag)).unwrap())
+    });
+    let mut wp = WindPositionFilter::new(WindPositionConfig::default()).unwrap();
+    c.bench_function("wind_position_predict_and_correct", |b| {
+        b.iter(|| {
+            wp.predict(black_box([0.2, -0.1]), dt).unwrap();
+            wp.correct(black_box([0.001, 0.0])).unwrap()
+        })
+    });
+    let torque = TorqueAttitudeSample {
+        angular_acceleration_rad_s2: [0.5, -0.2],
+        gyro_rad_s: [0.01, -0.005],
+        accel_angle_rad: Some([0.02, 0.03]),
+        drag: Some(DragReading {
+            accel_xy_m_s2: [0.05, -0.1],
+            drag_rate_per_s: 0.46,
+        }),
+        dt_s: dt,
+    };
+    let mut tk = TorqueAttitudeKalman::new(TorqueAttitudeConfig::default()).unwrap();
+    c.bench_function("torque_attitude_kalman_update_with_drag", |b| {
+        b.iter(|| tk.update(black_box(&torque)).unwrap())
+    });
+    let plain = TorqueAttitudeSample {
+        drag: None,
+        ..torque
+    };
+    let mut tp = TorqueAttitudeKalman::new(TorqueAttitudeConfig::default()).unwrap();
+    c.bench_function("torque_attitude_kalman_update", |b| {
+        b.iter(|| tp.update(black_box(&plain)).unwrap())
+    });
+    let mut tc = TorqueAttitudeComplementary::new(0.02, 1.0, 4.0).unwrap();
+    c.bench_function("torque_attitude_complementary_update", |b| {
+        b.iter(|| tc.update(black_box(&plain)).unwrap())
     });
 }
 

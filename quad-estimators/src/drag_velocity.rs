@@ -118,7 +118,10 @@ pub struct DragSample {
     pub body_rate_rad_s: [f32; 3],
     /// Earth-frame vertical speed, m/s (from the height filter).
     pub vertical_speed_m_s: f32,
-    /// Sum of the four rotor speeds, rad/s (the last command's).
+    /// Sum of the four rotor speeds, rad/s: of the command in force while the accelerometer
+    /// sampled (the last one sent), not of one computed from this sample, which the rotors turn
+    /// at only afterwards; a sample early, each command change enters the drag reading `k u`
+    /// and, in a steady air speed, the bias state.
     pub rotor_speed_sum_rad_s: f32,
     /// Time since the previous sample, s.
     pub dt_s: f32,

@@ -2,15 +2,15 @@
 
 use quad_sim::sim::model_estimators;
 
-/// Two seeds of the experiment the thesis example runs with a hundred: every claim holds (the
-/// drag filter's velocity without fixes in still air, the wind with fixes and the ground
-/// velocity through an outage, the torque-model Kalman attitude against the chapter 4
-/// gyro-and-accelerometer filters, and at rest), except the velocity without fixes in wind
-/// (`model_velocity_no_fix_wind`), whose error grows over the flight: an open item of issue
-/// 17 (docs/experiments.md), reported by the summary as failed, not asserted here.
+/// Eight seeds of the experiment the thesis example runs with a hundred (the last-over-first
+/// ratio is pooled over the flights, and two flights' pool varies by more than the claim's
+/// margin): every claim holds (the
+/// drag filter's velocity without fixes in still air and in wind, the wind with fixes and the
+/// ground velocity through an outage, the torque-model Kalman attitude against the chapter 4
+/// gyro-and-accelerometer filters, and at rest).
 #[test]
 fn model_based_estimators_meet_their_claims() {
-    let out = model_estimators(2, 1).expect("scenarios set up");
+    let out = model_estimators(8, 1).expect("scenarios set up");
     for row in &out.rows {
         println!(
             "{} {} {:?} {:?}",
@@ -23,7 +23,7 @@ fn model_based_estimators_meet_their_claims() {
     let failed: Vec<_> = out
         .rows
         .iter()
-        .filter(|r| r.passes() == Some(false) && r.experiment != "model_velocity_no_fix_wind")
+        .filter(|r| r.passes() == Some(false))
         .collect();
     assert!(failed.is_empty(), "{failed:#?}");
 }

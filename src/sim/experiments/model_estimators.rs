@@ -67,12 +67,20 @@ fn hover() -> Reference {
     }
 }
 
-/// The sensors of one sample as the drag filter takes them, with the flight's attitude.
-fn drag_sample(s: &Sample, dt: f32) -> DragSample {
-    drag_sample_with(s, dt, Attitude::Flown)
+/// The sensors of one sample as the drag filter takes them, with the flight's attitude and
+/// `rotor_speed_sum_rad_s`, the sum of the command in force over the interval that ends at the
+/// sample: the previous sample's (a sample records the command computed from its own sensors,
+/// which the rotors only turn at afterwards).
+fn drag_sample(s: &Sample, rotor_speed_sum_rad_s: f64, dt: f32) -> DragSample {
+    drag_sample_with(s, rotor_speed_sum_rad_s, dt, Attitude::Flown)
 }
 
-fn drag_sample_with(s: &Sample, dt: f32, attitude: Attitude) -> DragSample {
+fn drag_sample_with(
+    s: &Sample,
+    rotor_speed_sum_rad_s: f64,
+    dt: f32,
+    attitude: Attitude,
+) -> DragSample {
     let roll_pitch_rad = match attitude {
         Attitude::Flown => [s.est_euler_rad[0] as f32, s.est_euler_rad[1] as f32],
         Attitude::BankKalman => [s.bank_roll_rad[3] as f32, s.bank_pitch_rad[3] as f32],
@@ -82,7 +90,7 @@ fn drag_sample_with(s: &Sample, dt: f32, attitude: Attitude) -> DragSample {
         roll_pitch_rad,
         body_rate_rad_s: s.gyro_rad_s.map(|w| w as f32),
         vertical_speed_m_s: s.est_velocity_m_s[2] as f32,
-        rotor_speed_sum_rad_s: s.motor_command_rad_s.iter().sum::<f64>() as f32,
+        rotor_speed_sum_rad_s: rotor_speed_sum_rad_s as f32,
         dt_s: dt,
     }
 }
@@ -121,9 +129,12 @@ fn velocity_errors(
     let mut f = DragVelocityFilter::new(DragVelocityConfig::default()).expect("default config");
     let mut integral = [0.0f64; 2];
     let (mut t, mut drag, mut plain) = (Vec::new(), Vec::new(), Vec::new());
+    let mut previous_sum = None;
     for s in run.samples.iter().filter(|s| s.t_s >= 0.0) {
         let truth = true_air_velocity_body(s, wind_m_s);
-        let Ok(est) = f.update(&drag_sample_with(s, dt, attitude)) else {
+        let sum = previous_sum.replace(s.motor_command_rad_s.iter().sum::<f64>());
+        let Some(sum) = sum else { continue };
+        let Ok(est) = f.update(&drag_sample_with(s, sum, dt, attitude)) else {
             continue;
         };
         let [r, p, y] = s.est_euler_rad;
@@ -257,8 +268,11 @@ fn wind_with_fixes(out: &mut ExperimentOutput, seed: u64) -> Result<(), SimError
     let mut started = false;
     let mut error_at_20 = f64::NAN;
     let (mut outage_sq, mut outage_n, mut outage_drift) = (0.0f64, 0usize, f64::NAN);
+    let mut previous_sum = None;
     for s in run.samples.iter().filter(|s| s.t_s >= 0.0) {
-        if drag.update(&drag_sample(s, dt)).is_err() {
+        let sum = previous_sum.replace(s.motor_command_rad_s.iter().sum::<f64>());
+        let Some(sum) = sum else { continue };
+        if drag.update(&drag_sample(s, sum, dt)).is_err() {
             continue;
         }
         let air = drag.air_velocity_earth_m_s(
@@ -353,13 +367,13 @@ fn attitude_errors(run: &Run) -> (f64, f64, f64, Vec<[f64; 6]>) {
     for s in run.samples.iter().filter(|s| s.t_s >= 0.0) {
         let command = previous_command.replace(s.motor_command_rad_s);
         let Some(speeds) = command else { continue };
-        let Ok(v_air) = drag.update(&drag_sample(s, dt)) else {
+        let sum: f64 = speeds.iter().sum();
+        let Ok(v_air) = drag.update(&drag_sample(s, sum, dt)) else {
             continue;
         };
         // The torque model on the commanded speeds: the rotors' torque, the flapping moment
         // on the estimated air speed, and the gyroscopic term, over the inertia.
         let rotors = allocation.wrench_from_speed(&speeds).torque_n_m;
-        let sum: f64 = speeds.iter().sum();
         let v = Vector3::new(f64::from(v_air[0]), f64::from(v_air[1]), 0.0);
         let moment = air.wrench_body(&v, sum).moment_n_m;
         let w = Vector3::from(s.gyro_rad_s);

@@ -100,7 +100,7 @@ impl LocalConfig {
     /// off. The attitude error integrated until the integrator carries the deficit is
     /// `deficit / ki`, which the position loop has to fly out: the faster pole keeps it short.
     /// Not the default: the stiffer attitude loop turns further during a burst of lost samples
-    /// (the held command), which the fault Monte Carlo's hover recovers from more slowly
+    /// (the held thrust), which the fault Monte Carlo's hover recovers from more slowly
     /// (docs/experiments.md, "Faults").
     ///
     /// # Errors

@@ -383,8 +383,35 @@ fn the_position_integrator_removes_a_tilt_bias() {
     assert!(with[3] < 0.02 && with[5] < 0.01, "{with:?}");
 }
 
+/// The hold of a rejected sample in closed-loop flight: `held` is four equal speeds at the root
+/// mean square of the last command `last`, so the thrust (which goes with the speed squared) is
+/// kept and the torque is zero. Tolerance: the f32 root of a mean of four f32 squares is within
+/// about one f32 epsilon of the exact one (half an ulp per square, per sum and for the root);
+/// two allow for it, and the squares' sum then within twice that.
+fn assert_levelled(held: [f32; 4], last: [f32; 4], label: &str) {
+    assert!(
+        held.iter().all(|&w| w == held[0]),
+        "{label}: four equal speeds, {held:?}"
+    );
+    let squares = |w: [f32; 4]| w.iter().map(|&x| f64::from(x).powi(2)).sum::<f64>();
+    let eps = f64::from(f32::EPSILON);
+    approx::assert_relative_eq!(
+        f64::from(held[0]),
+        (squares(last) / 4.0).sqrt(),
+        max_relative = 2.0 * eps
+    );
+    approx::assert_relative_eq!(squares(held), squares(last), max_relative = 4.0 * eps);
+}
+
+/// `true` if the four speeds differ by more than `rad_s`: a command with torque in it.
+fn spread_over(w: [f32; 4], rad_s: f32) -> bool {
+    let max = w.iter().copied().fold(f32::MIN, f32::max);
+    let min = w.iter().copied().fold(f32::MAX, f32::min);
+    max - min > rad_s
+}
+
 #[test]
-fn rejected_samples_keep_the_last_command_then_failsafe_then_off() {
+fn rejected_samples_level_the_last_command_then_failsafe_then_off() {
     let config = FlightConfig::ardrone();
     let mut fc = FlightController::new(config).unwrap();
     let mut sim = Sim::on_ground();
@@ -392,16 +419,38 @@ fn rejected_samples_keep_the_last_command_then_failsafe_then_off() {
         height_m: 1.0,
         ..SetPoints::default()
     };
-    let flying = run(&mut fc, &mut sim, &sp, 6.0);
+    run(&mut fc, &mut sim, &sp, 6.0);
+    // Caught in a roll and yaw manoeuvre, so that the last command carries torque.
+    let sp = SetPoints {
+        roll_rad: 0.1,
+        yaw_rad: 0.5,
+        ..sp
+    };
+    let flying = run(&mut fc, &mut sim, &sp, 0.05);
     assert_eq!(flying.mode, FlightMode::Flying);
+    assert!(
+        spread_over(flying.motor_speed_rad_s, 10.0),
+        "{:?}",
+        flying.motor_speed_rad_s
+    );
     let before = fc;
 
     let mut bad = sim.sense();
     bad.gyro_rad_s[1] = f32::NAN;
+    let mut level = None;
     for k in 1..config.failsafe_after_rejected {
         let r = fc.step(&bad, &sp, None).unwrap_err();
         assert_eq!(r.error, FlightError::NonFiniteSample);
-        assert_eq!(r.output.motor_speed_rad_s, flying.motor_speed_rad_s);
+        assert_eq!(r.output.mode, FlightMode::Flying);
+        assert_levelled(
+            r.output.motor_speed_rad_s,
+            flying.motor_speed_rad_s,
+            &format!("rejection {k}"),
+        );
+        // Every later rejection holds the same level, to the bit.
+        let w = *level.get_or_insert(r.output.motor_speed_rad_s);
+        assert_eq!(r.output.motor_speed_rad_s, w, "rejection {k}");
+        assert_eq!(r.output, fc.output(), "the level is the command last sent");
         assert_eq!(r.output.rejected_in_a_row, k);
         assert_eq!(r.output.estimate, flying.estimate);
         assert_eq!(
@@ -409,13 +458,17 @@ fn rejected_samples_keep_the_last_command_then_failsafe_then_off() {
             "the last flown set points"
         );
     }
-    // Nothing but the counter changed: a valid sample now gives exactly what it gives the
-    // controller that never saw the rejected ones.
+    // Nothing but the counter and the held command changed: a valid sample now gives exactly
+    // what it gives the controller that never saw the rejected ones.
     let good = sim.sense();
     let (mut a, mut b) = (fc, before);
     assert_eq!(
         a.step(&good, &sp, None).unwrap(),
         b.step(&good, &sp, None).unwrap()
+    );
+    assert_eq!(
+        a, b,
+        "the held level leaves no trace after an accepted sample"
     );
 
     let r = fc.step(&bad, &sp, None).unwrap_err();
@@ -456,6 +509,68 @@ fn rejected_samples_keep_the_last_command_then_failsafe_then_off() {
     // Valid data after the failsafe ran out: still off until the set point has been <= 0.
     let o = fc.step(&sim.sense(), &sp, None).unwrap();
     assert_eq!(o.mode, FlightMode::MotorsOff);
+}
+
+/// The level hold is closed-loop flight's: a rejected sample while landing levels the last
+/// command too, one during the take-off ramp holds it as it was (the ramp is open loop in
+/// thrust, and on the ground a torque turns nothing), and with the motors off the output
+/// stays zero.
+#[test]
+fn the_level_hold_is_for_closed_loop_flight_only() {
+    let config = FlightConfig::ardrone();
+    let bad_dt = |sim: &Sim| ImuSample {
+        dt_s: 0.0,
+        ..sim.sense()
+    };
+    // Motors off.
+    let mut fc = FlightController::new(config).unwrap();
+    let mut sim = Sim::on_ground();
+    run(&mut fc, &mut sim, &SetPoints::default(), 0.1);
+    let r = fc
+        .step(&bad_dt(&sim), &SetPoints::default(), None)
+        .unwrap_err();
+    assert_eq!(r.error, FlightError::DtOutOfRange);
+    assert_eq!(
+        (r.output.mode, r.output.motor_speed_rad_s),
+        (FlightMode::MotorsOff, [0.0; 4])
+    );
+    // The take-off ramp with a roll set point: its last command, torque and all.
+    let sp = SetPoints {
+        height_m: 1.0,
+        roll_rad: 0.1,
+        ..SetPoints::default()
+    };
+    let ramp = run(&mut fc, &mut sim, &sp, 0.3);
+    assert_eq!(ramp.mode, FlightMode::TakeOff);
+    assert!(
+        spread_over(ramp.motor_speed_rad_s, 10.0),
+        "{:?}",
+        ramp.motor_speed_rad_s
+    );
+    let r = fc.step(&bad_dt(&sim), &sp, None).unwrap_err();
+    assert_eq!(r.output.mode, FlightMode::TakeOff);
+    assert_eq!(r.output.motor_speed_rad_s, ramp.motor_speed_rad_s);
+    // Landing, caught in a yaw turn: levelled.
+    let climb = SetPoints {
+        roll_rad: 0.0,
+        ..sp
+    };
+    run(&mut fc, &mut sim, &climb, 6.0);
+    let land = SetPoints {
+        height_m: 0.0,
+        yaw_rad: 0.5,
+        ..SetPoints::default()
+    };
+    let landing = run(&mut fc, &mut sim, &land, 0.05);
+    assert_eq!(landing.mode, FlightMode::Landing);
+    assert!(
+        spread_over(landing.motor_speed_rad_s, 10.0),
+        "{:?}",
+        landing.motor_speed_rad_s
+    );
+    let r = fc.reject_sample();
+    assert_eq!(r.mode, FlightMode::Landing);
+    assert_levelled(r.motor_speed_rad_s, landing.motor_speed_rad_s, "landing");
 }
 
 /// The hand-over from the take-off ramp to the height loop does not jump the motors.
@@ -538,9 +653,9 @@ fn same_from_here(
 }
 
 /// Every attitude estimator: a rejected sample of each kind (NaN accelerometer, dt out of range,
-/// height beyond the sensor, infinite set point) changes nothing but the rejected-sample counter,
-/// so the next valid sample gives exactly what it gives a controller that never saw it, and the
-/// rejected output is the last valid command.
+/// height beyond the sensor, infinite set point) changes nothing but the rejected-sample counter
+/// and the held command, so the next valid sample gives exactly what it gives a controller that
+/// never saw it, and the rejected output is the last valid command levelled.
 #[test]
 fn a_rejected_sample_changes_nothing_for_every_estimator() {
     for attitude_estimator in every_attitude_estimator() {
@@ -555,7 +670,11 @@ fn a_rejected_sample_changes_nothing_for_every_estimator() {
         let before = fc;
         for (k, bad) in bads.iter().enumerate() {
             let r = fc.step(bad, &sp, sim.fix().as_ref()).unwrap_err();
-            assert_eq!(r.output.motor_speed_rad_s, last.motor_speed_rad_s);
+            assert_levelled(
+                r.output.motor_speed_rad_s,
+                last.motor_speed_rad_s,
+                &format!("{attitude_estimator:?} {k}"),
+            );
             assert_eq!(r.output.estimate, last.estimate);
             assert_eq!(r.output.rejected_in_a_row, k as u32 + 1);
         }
@@ -807,7 +926,7 @@ fn pwm_counts_stay_in_the_maps_range_and_reach_its_top() {
 
 /// Defect 2 of issue 13: after a failsafe, `kill` clears the latch, so the next positive height
 /// set point takes off (without `kill`, the landed controller waits for a set point `<= 0`:
-/// `rejected_samples_keep_the_last_command_then_failsafe_then_off`).
+/// `rejected_samples_level_the_last_command_then_failsafe_then_off`).
 #[test]
 fn kill_after_a_failsafe_allows_a_new_takeoff() {
     let config = FlightConfig::ardrone();

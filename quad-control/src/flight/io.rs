@@ -256,9 +256,14 @@ impl core::error::Error for FlightError {}
 
 /// A rejected step: why, and what to send to the motors anyway.
 ///
-/// `output` holds the last valid motor command (unchanged estimates, `rejected_in_a_row`
-/// counted up) until `failsafe_after_rejected` samples in a row were rejected while the motors
-/// ran; from then on it holds the failsafe descent command, and after `failsafe_descent_s` zero.
+/// `output` holds the command to send (unchanged estimates, `rejected_in_a_row` counted up):
+/// in closed-loop flight ([`FlightMode::Flying`], [`FlightMode::Landing`]) the last valid
+/// command levelled, all four motors at the root mean square of its speeds (the same total
+/// thrust, no torque: the last torque answered an attitude the loops no longer see, and held
+/// through a burst of rejected samples it would turn the drone by an angle no estimate records);
+/// during the take-off ramp the last valid command as it was; with the motors off zero. Once
+/// `failsafe_after_rejected` samples in a row were rejected while the motors ran, it holds the
+/// failsafe descent command, and after `failsafe_descent_s` zero.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rejected {
     /// Why the sample was rejected.

@@ -43,8 +43,9 @@ use crate::util::all_finite;
 ///    flying a position set point, the local loop and the mixer;
 /// 5. the output: motor speeds to commands through the motor map (0..1 and 0..511).
 ///
-/// A rejected sample changes nothing but the rejected-sample counter (and, past
-/// `failsafe_after_rejected`, the failsafe): see [`Rejected`]. No heap, no globals: any number
+/// A rejected sample changes nothing but the rejected-sample counter and the held command
+/// (levelled in closed-loop flight; past `failsafe_after_rejected`, the failsafe's): see
+/// [`Rejected`]. No heap, no globals: any number
 /// of controllers can run side by side.
 ///
 /// # Example
@@ -72,7 +73,8 @@ pub struct FlightController {
     motors: MotorOutput,
     dt_min_s: f32,
     dt_max_s: f32,
-    /// What the motors were last commanded, with the limits and set points of that step.
+    /// What the motors were last commanded (a rejection's held level or failsafe speed
+    /// included), with the limits and set points of the last accepted step.
     command: Command,
     rejected: u32,
     /// The trajectory sample of [`FlightController::track`], and whether the next step
@@ -170,7 +172,8 @@ impl FlightController {
         self.command.reference
     }
 
-    /// The output for the current state (the last command and the current estimates), with
+    /// The output for the current state (the last command sent, a rejection's held one
+    /// included, and the current estimates), with
     /// `fix_rejected`, `setpoint_clamped` and the gates' flags (`faults.height_refused`,
     /// `faults.fix_refused`) false.
     #[must_use]
@@ -251,9 +254,10 @@ impl FlightController {
     /// [`FlightController::track`] since the last step is flown, and consumed.
     ///
     /// # Errors
-    /// [`Rejected`] (a sample value, dt or set point out of its documented range): nothing
-    /// changed except the rejected-sample counter and the failsafe; the error carries the
-    /// output to send (see [`Rejected`]). An implausible fix is not an error: it is refused
+    /// [`Rejected`] (a sample value, dt or set point out of its documented range): no
+    /// estimator or loop changed, only the rejected-sample counter, the held command
+    /// (levelled in closed-loop flight) and the failsafe; the error carries the output to send
+    /// (see [`Rejected`]). An implausible fix is not an error: it is refused
     /// alone ([`FlightOutput::fix_rejected`]) and the rest of the sample is used.
     #[allow(
         clippy::result_large_err,
@@ -329,18 +333,21 @@ impl FlightController {
     }
 
     /// Counts a sample that never reached the controller (a NULL pointer or a caught panic at
-    /// the C boundary, a lost packet) exactly as a rejected one: the held command, the
-    /// rejected-sample counter and the failsafe apply alike. Returns what to send to the
+    /// the C boundary, a lost packet) exactly as a rejected one: the held command (levelled in
+    /// closed-loop flight), the rejected-sample counter and the failsafe apply alike. Returns what to send to the
     /// motors.
     pub fn reject_sample(&mut self) -> FlightOutput {
         self.rejection(FlightError::MissingSample).output
     }
 
-    /// Bookkeeping of a rejected sample (the count, and the failsafe), and its output.
+    /// Bookkeeping of a rejected sample (the count, the held command levelled in closed-loop
+    /// flight, and the failsafe), and its output.
     fn rejection(&mut self, error: FlightError) -> Rejected {
         self.rejected = self.rejected.saturating_add(1);
-        let (failsafe_speed, stop) = self.supervisor.reject(&self.loops, self.rejected);
-        if let Some(w) = failsafe_speed {
+        let (held_speed, stop) =
+            self.supervisor
+                .reject(&self.loops, self.rejected, &self.command.motor_speed_rad_s);
+        if let Some(w) = held_speed {
             self.command.motor_speed_rad_s = [w; 4];
         }
         if stop {

@@ -447,31 +447,48 @@ impl Supervisor {
         Ok(())
     }
 
-    /// A rejected sample, `rejected` in a row so far, while the motors run: the failsafe starts
-    /// after `failsafe_after_rejected`, descends open loop for `failsafe_descent_s`, then stops
-    /// the motors. Returns the failsafe's motor speed when it starts now, and `true` in the
+    /// A rejected sample, `rejected` in a row so far, `last` the motor speeds last commanded:
+    /// the speed all four motors are to hold from now on, if it changes, and `true` in the
     /// second place when the motors are to stop.
-    pub(super) fn reject(&mut self, loops: &FlightLoops, rejected: u32) -> (Option<f32>, bool) {
-        let mut start = None;
-        match self.mode {
+    ///
+    /// In closed-loop flight (flying, landing) the held command is levelled: all four motors
+    /// at the root mean square of `last`, the same total thrust (rotor thrust goes with the
+    /// speed squared) and no torque, because the last torque answered an attitude the loops no
+    /// longer see, and held through a burst of lost samples it turns the drone by an angle no
+    /// estimate records. The take-off ramp keeps its last command. After
+    /// `failsafe_after_rejected` the failsafe descends open loop for `failsafe_descent_s`,
+    /// then stops the motors; motors off stay off.
+    pub(super) fn reject(
+        &mut self,
+        loops: &FlightLoops,
+        rejected: u32,
+        last: &[f32; 4],
+    ) -> (Option<f32>, bool) {
+        let held = match self.mode {
             Mode::MotorsOff { .. } => return (None, false),
-            Mode::Failsafe { .. } => {}
+            Mode::Failsafe { .. } => None,
             _ if rejected >= self.failsafe_after_rejected => {
                 self.mode = Mode::Failsafe { elapsed_s: 0.0 };
-                let w = loops.hover_speed_rad_s() * self.failsafe_thrust_fraction.sqrt();
-                let lim = loops.motor_limits();
-                start = Some(clamp_ordered(w, lim.min, lim.max));
+                Some(loops.hover_speed_rad_s() * self.failsafe_thrust_fraction.sqrt())
             }
-            _ => return (None, false),
-        }
+            Mode::TakeOff { .. } => return (None, false),
+            Mode::Flying { .. } | Mode::Landing { .. } => {
+                // Summed in pairs, so that a level command's mean square is exact and its root
+                // gives the same speed back: each later rejection holds the same level.
+                let [a, b, c, d] = last.map(|w| w * w);
+                Some(0.5 * ((a + b) + (c + d)).sqrt())
+            }
+        };
+        let lim = loops.motor_limits();
+        let held = held.map(|w| clamp_ordered(w, lim.min, lim.max));
         if let Mode::Failsafe { elapsed_s } = self.mode {
             let elapsed_s = elapsed_s + self.nominal_dt_s;
             self.mode = Mode::Failsafe { elapsed_s };
             if elapsed_s > self.failsafe_descent_s {
                 self.mode = Mode::MotorsOff { latched: true };
-                return (start, true);
+                return (held, true);
             }
         }
-        (start, false)
+        (held, false)
     }
 }

@@ -119,7 +119,7 @@ int main(int argc, char **argv) {
         quad_status status = quad_controller_step(controller, &row.sample, &row.setpoint,
                                                   row.has_fix ? &row.fix : NULL, &out);
         if (status >= QUAD_STATUS_NULL_POINTER) {
-            ++rejected; /* out holds the command to send anyway (the last accepted one) */
+            ++rejected; /* out holds the command to send anyway (in flight the last one levelled) */
         } else if (status != QUAD_STATUS_OK) {
             ++warned; /* set point clamped, or camera fix dropped */
         }

@@ -247,9 +247,13 @@ where
 /// - a rejection (`QUAD_STATUS_NULL_POINTER` for `sample` or `setpoint`,
 ///   `QUAD_STATUS_INVALID_SAMPLE`, `QUAD_STATUS_INVALID_DT`, `QUAD_STATUS_INVALID_SETPOINT`,
 ///   `QUAD_STATUS_OUT_OF_RANGE`): the sample counts as rejected, the estimates and loops are
-///   unchanged and `*out` holds **the command to send**: the last accepted command, with
-///   `rejected_in_row` counting the rejections; once `failsafe_after_rejected` samples in a row
-///   were rejected with the motors running, the failsafe descent command (`mode` =
+///   unchanged and `*out` holds **the command to send**, with `rejected_in_row` counting the
+///   rejections: in closed-loop flight (`QUAD_MODE_FLYING`, `QUAD_MODE_LANDING`) the last
+///   accepted command levelled, all four motors at the root mean square of its speeds (the
+///   same total thrust, no torque: held through a burst of rejected samples, the last torque
+///   would turn the drone by an angle no estimate records); in the take-off ramp the last
+///   accepted command as it was; motors off stay off. Once `failsafe_after_rejected` samples
+///   in a row were rejected with the motors running, the failsafe descent command (`mode` =
 ///   `QUAD_MODE_FAILSAFE`), and after `failsafe_descent_s` zero. So the driver can always send
 ///   `out->pwm`, as its 5 ms resend thread would.
 /// - `controller` NULL: `QUAD_STATUS_NULL_POINTER` and `*out` is motors off.

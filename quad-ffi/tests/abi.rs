@@ -87,7 +87,8 @@ impl Handle {
         (status, out)
     }
 
-    /// A flying controller: take-off ramp under way, motors running.
+    /// A flying controller: take-off ramp under way (a rejection holds its last command as it
+    /// was), motors running.
     fn flying() -> Self {
         let h = Self::new();
         for _ in 0..100 {
@@ -880,6 +881,59 @@ fn struct_layouts_are_stable() {
         (size_of::<QuadOutput>(), align_of::<QuadOutput>()),
         (120, 4)
     );
+}
+
+/// In closed-loop flight a rejected sample holds the last command levelled: all four motors at
+/// the root mean square of its speeds (the same total thrust, no torque), for a bad `dt` and a
+/// NULL sample alike, and the same level at every later rejection, with the estimates and
+/// references unchanged. (`Handle::flying` is in the take-off ramp, which holds its last
+/// command as it was: `failsafe_after_rejections_while_flying`.) Tolerance as quad-control's
+/// `flight` test: the f32 root of a mean of four f32 squares is within about one f32 epsilon.
+#[test]
+fn a_rejection_in_flight_holds_the_last_command_levelled() {
+    let h = Handle::new();
+    let mut out = QuadOutput::default();
+    for _ in 0..300 {
+        out = h.step(&level(), &fly(), None).1;
+    }
+    assert_eq!(out.mode, QuadMode::Flying);
+    // A roll and yaw request against the level samples: the command carries torque.
+    let turn = QuadSetpoint {
+        roll_rad: 0.1,
+        yaw_rad: 0.3,
+        ..fly()
+    };
+    let (_, before) = h.step(&level(), &turn, None);
+    let w = before.motor_speed_rad_s;
+    let spread =
+        w.iter().copied().fold(f32::MIN, f32::max) - w.iter().copied().fold(f32::MAX, f32::min);
+    assert!(spread > 10.0, "{w:?}");
+
+    let bad = QuadSample {
+        dt_s: 0.0,
+        ..level()
+    };
+    let (status, held) = h.step(&bad, &turn, None);
+    assert_eq!(status, QuadStatus::InvalidDt);
+    assert_eq!(held.mode, QuadMode::Flying);
+    let v = held.motor_speed_rad_s;
+    assert!(v.iter().all(|&x| x == v[0]), "{v:?}");
+    assert!(held.pwm.iter().all(|&p| p == held.pwm[0]), "{:?}", held.pwm);
+    let squares = |w: [f32; 4]| w.iter().map(|&x| f64::from(x).powi(2)).sum::<f64>();
+    approx::assert_relative_eq!(
+        f64::from(v[0]),
+        (squares(w) / 4.0).sqrt(),
+        max_relative = 2.0 * f64::from(f32::EPSILON)
+    );
+    assert_eq!(
+        (held.estimate, held.reference, held.rejected_in_row),
+        (before.estimate, before.reference, 1)
+    );
+    let mut again = QuadOutput::default();
+    // SAFETY: live controller; NULL sample is allowed.
+    let status = unsafe { quad_controller_step(h.0, null(), &turn, null(), &mut again) };
+    assert_eq!(status, QuadStatus::NullPointer);
+    assert_eq!(again, held_after_rejection(&held));
 }
 
 /// Issue 13, defect 4: a NULL sample or set point is a rejected sample like any other: the

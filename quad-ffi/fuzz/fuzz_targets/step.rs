@@ -2,7 +2,9 @@
 //! position fixes (and, when the first byte says so, the configuration) is an arbitrary bit
 //! pattern, so NaN, infinities, subnormals and huge values all occur. Asserts, after every
 //! call: no crash, the documented status semantics, commands in 0..1 and 0..511 and never
-//! NaN, finite estimates and references, and a rejected step hands back exactly the held output.
+//! NaN, finite estimates and references, and a rejected step hands back the held output: the
+//! last one exactly, or in closed-loop flight levelled (four equal speeds at the root mean
+//! square of the last ones).
 #![no_main]
 #![allow(unsafe_code, reason = "the fuzz target calls the C ABI")]
 
@@ -190,7 +192,7 @@ fuzz_target!(|data: &[u8]| {
             assert_eq!(out.rejected_in_row, 0);
         } else if let Some(h) = held {
             // Rejected: estimates unchanged, one more rejection counted, and the held command
-            // unless the failsafe took over.
+            // (levelled in closed-loop flight) unless the failsafe took over.
             assert_eq!(
                 out.estimate, h.estimate,
                 "a rejected step changed the estimates"
@@ -199,7 +201,26 @@ fuzz_target!(|data: &[u8]| {
             let failsafe = matches!(out.mode, QuadMode::Failsafe)
                 || (matches!(h.mode, QuadMode::Failsafe)
                     && matches!(out.mode, QuadMode::MotorsOff));
-            if !failsafe {
+            if !failsafe && matches!(h.mode, QuadMode::Flying | QuadMode::Landing) {
+                // The same thrust, no torque. Tolerance: the f32 root of a mean of four f32
+                // squares is within about one f32 epsilon of the exact one.
+                assert_eq!(out.mode, h.mode, "held mode");
+                let w = out.motor_speed_rad_s;
+                assert!(w.iter().all(|&x| x == w[0]), "levelled hold {w:?}");
+                assert!(out.pwm.iter().all(|&p| p == out.pwm[0]), "levelled hold");
+                let squares: f64 = h
+                    .motor_speed_rad_s
+                    .iter()
+                    .map(|&x| f64::from(x).powi(2))
+                    .sum();
+                let rms = (squares / 4.0).sqrt();
+                assert!(
+                    (f64::from(w[0]) - rms).abs() <= 2.0 * f64::from(f32::EPSILON) * rms,
+                    "levelled hold {} of {:?}",
+                    w[0],
+                    h.motor_speed_rad_s
+                );
+            } else if !failsafe {
                 assert_eq!(
                     (out.motor, out.pwm, out.mode),
                     (h.motor, h.pwm, h.mode),

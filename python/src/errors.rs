@@ -47,7 +47,8 @@ create_exception!(
     SampleRejected,
     FlightError,
     "FlightController.step refused a sample: `args[0]` is the message, `output` the \
-     FlightOutput to send to the motors anyway (the last valid command, or the failsafe)."
+     FlightOutput to send to the motors anyway (the last valid command, levelled in \
+     closed-loop flight, or the failsafe's)."
 );
 create_exception!(
     quad_sim,

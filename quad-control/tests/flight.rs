@@ -512,9 +512,9 @@ fn rejected_samples_level_the_last_command_then_failsafe_then_off() {
 }
 
 /// The level hold is closed-loop flight's: a rejected sample while landing levels the last
-/// command too, one during the take-off ramp holds it as it was (the ramp is open loop in
-/// thrust, and on the ground a torque turns nothing), and with the motors off the output
-/// stays zero.
+/// command too, one during the take-off ramp holds it as it was (the ramp flies its thrust
+/// open loop and starts on the ground; the rule is for closed-loop flight), and with the
+/// motors off the output stays zero.
 #[test]
 fn the_level_hold_is_for_closed_loop_flight_only() {
     let config = FlightConfig::ardrone();

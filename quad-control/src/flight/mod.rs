@@ -45,8 +45,7 @@ use crate::util::all_finite;
 ///
 /// A rejected sample changes nothing but the rejected-sample counter and the held command
 /// (levelled in closed-loop flight; past `failsafe_after_rejected`, the failsafe's): see
-/// [`Rejected`]. No heap, no globals: any number
-/// of controllers can run side by side.
+/// [`Rejected`]. No heap, no globals: any number of controllers can run side by side.
 ///
 /// # Example
 /// ```
@@ -173,9 +172,8 @@ impl FlightController {
     }
 
     /// The output for the current state (the last command sent, a rejection's held one
-    /// included, and the current estimates), with
-    /// `fix_rejected`, `setpoint_clamped` and the gates' flags (`faults.height_refused`,
-    /// `faults.fix_refused`) false.
+    /// included, and the current estimates), with `fix_rejected`, `setpoint_clamped` and the
+    /// gates' flags (`faults.height_refused`, `faults.fix_refused`) false.
     #[must_use]
     pub fn output(&self) -> FlightOutput {
         self.output_with(false, false, Faults::default())
@@ -257,8 +255,8 @@ impl FlightController {
     /// [`Rejected`] (a sample value, dt or set point out of its documented range): no
     /// estimator or loop changed, only the rejected-sample counter, the held command
     /// (levelled in closed-loop flight) and the failsafe; the error carries the output to send
-    /// (see [`Rejected`]). An implausible fix is not an error: it is refused
-    /// alone ([`FlightOutput::fix_rejected`]) and the rest of the sample is used.
+    /// (see [`Rejected`]). An implausible fix is not an error: it is refused alone
+    /// ([`FlightOutput::fix_rejected`]) and the rest of the sample is used.
     #[allow(
         clippy::result_large_err,
         reason = "the rejected output is what the caller must send; on the stack, no heap"
@@ -334,8 +332,8 @@ impl FlightController {
 
     /// Counts a sample that never reached the controller (a NULL pointer or a caught panic at
     /// the C boundary, a lost packet) exactly as a rejected one: the held command (levelled in
-    /// closed-loop flight), the rejected-sample counter and the failsafe apply alike. Returns what to send to the
-    /// motors.
+    /// closed-loop flight), the rejected-sample counter and the failsafe apply alike. Returns
+    /// what to send to the motors.
     pub fn reject_sample(&mut self) -> FlightOutput {
         self.rejection(FlightError::MissingSample).output
     }

@@ -29,7 +29,8 @@ pub(crate) const MAX_VARIANCE: f32 = 1.0e6;
 /// `F` and `h` are given by their nonzero entries: the model-based filters' transitions and
 /// measurements are sparse (an angle measured alone, a velocity that only decays), and a zero
 /// entry costs a dense product as much as any other, since `0 * x` is not `0` for every `x`
-/// and so stays in the arithmetic. A listed entry of exactly `1` costs no multiplication.
+/// and so stays in the arithmetic; a listed literal `1` the compiler folds away once the
+/// update is inlined into the filter.
 ///
 /// Every prediction and correction keeps the covariance exactly symmetric (the upper triangle
 /// is computed and mirrored). [`Kalman::settle`], which a filter calls once per sample after

@@ -75,14 +75,7 @@ impl<const N: usize> Kalman<N> {
         }
         for i in 0..N {
             for j in 0..i {
-                let v = self.p[i][j];
-                let limit = self.p[i][i] * self.p[j][j];
-                // |v| <= sqrt(limit), compared squared: the root only when it binds.
-                let v = if v * v > limit {
-                    limit.sqrt().copysign(v)
-                } else {
-                    v
-                };
+                let v = cauchy_schwarz(self.p[i][j], self.p[i][i] * self.p[j][j]);
                 self.p[i][j] = v;
                 self.p[j][i] = v;
             }
@@ -255,13 +248,18 @@ impl Kalman2 {
 /// make it positive semi-definite.
 fn bound2([p00, p01, p11]: [f32; 3]) -> [f32; 3] {
     let (p00, p11) = (p00.clamp(0.0, MAX_VARIANCE), p11.clamp(0.0, MAX_VARIANCE));
-    let limit = p00 * p11;
-    let p01 = if p01 * p01 > limit {
-        limit.sqrt().copysign(p01)
+    [p00, cauchy_schwarz(p01, p00 * p11), p11]
+}
+
+/// The covariance `v` of two variables whose variances multiply to `limit`, within
+/// `sqrt(limit)` as Cauchy-Schwarz requires; compared squared, so the root is taken only when
+/// the bound binds.
+fn cauchy_schwarz(v: f32, limit: f32) -> f32 {
+    if v * v > limit {
+        limit.sqrt().copysign(v)
     } else {
-        p01
-    };
-    [p00, p01, p11]
+        v
+    }
 }
 
 #[cfg(test)]

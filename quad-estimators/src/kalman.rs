@@ -169,8 +169,8 @@ impl<const N: usize> Kalman<N> {
 
 /// The two-state filter of the drag and wind filters in closed form, with transitions
 /// `F = [[a, b], [0, 1]]` and any measurement row `h`: the same filter as `Kalman<2>` with
-/// those entries, in about a quarter of the arithmetic (the covariance is stored as its three
-/// distinct entries, and no product of a structural zero is formed).
+/// those entries, with less arithmetic (the covariance is stored as its three distinct
+/// entries, and no product of a structural zero is formed).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Kalman2 {
     pub(crate) x: [f32; 2],

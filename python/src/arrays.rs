@@ -36,8 +36,9 @@ pub(crate) fn rows<'a, const K: usize>(
             v.shape()
         )));
     }
-    if let Ok(flat) = a.as_slice() {
-        // ncols == K, so the flat data is whole rows.
+    // ndarray's slice exists for the standard (row-major) layout only, where the flat data
+    // is whole rows of K; numpy's own would also take a Fortran-ordered array, column by column.
+    if let Some(flat) = a.as_array().to_slice() {
         return Ok(Cow::Borrowed(flat.as_chunks::<K>().0));
     }
     Ok(Cow::Owned(

@@ -280,6 +280,27 @@ def test_model_based_estimators_over_arrays_and_stepwise():
         q.TorqueAttitudeKalman().run(z, z, held, DT, drag_accel_xy_m_s2=z)
 
 
+def test_model_based_runs_take_any_array_layout():
+    # The array runs borrow C-contiguous (n, K) inputs and copy the others: a Fortran-ordered
+    # array and a strided view give the results of their C-ordered copies, bit for bit.
+    rng = np.random.default_rng(3)
+    n = 300
+    accel = np.column_stack([0.1 * rng.standard_normal(n), 0.1 * rng.standard_normal(n), np.full(n, 9.81)])
+    angles = 0.02 * rng.standard_normal((n, 2))
+    wide = np.zeros((n, 6))
+    wide[:, ::2] = 0.01 * rng.standard_normal((n, 3))
+    rates = wide[:, ::2]  # a strided view, not contiguous
+    assert not rates.flags.c_contiguous
+    total = np.full(n, 4.0 * 3054.4)
+    plain = q.DragVelocityFilter().run(accel, angles, np.ascontiguousarray(rates), np.zeros(n), total, DT)
+    other = q.DragVelocityFilter().run(np.asfortranarray(accel), np.asfortranarray(angles), rates, np.zeros(n), total, DT)
+    assert np.array_equal(plain, other)
+    alpha = rng.standard_normal((n, 2))
+    c = q.TorqueAttitudeKalman().run(alpha, angles, angles, DT)
+    f = q.TorqueAttitudeKalman().run(np.asfortranarray(alpha), angles.T.copy().T, angles, DT)
+    assert np.array_equal(c, f)
+
+
 def test_stubs_match_the_module():
     stub = ast.parse((pathlib.Path(q.__file__).parent / "_native.pyi").read_text())
     classes = {n.name: n for n in stub.body if isinstance(n, ast.ClassDef)}

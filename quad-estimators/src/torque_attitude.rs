@@ -197,7 +197,8 @@ fn check(s: &TorqueAttitudeSample) -> Result<(), EstimatorError> {
 /// ```text
 /// angle+ = angle + dt rate + dt^2/2 alpha,   rate+ = rate + dt alpha   (alpha modelled)
 /// bias+  = bias (random walk)
-/// vel+   = exp(-k dt) vel + (1 - exp(-k dt)) / k * (+-g angle)   (pitch: +g, roll: -g)
+/// vel+   = exp(-k dt) vel + (1 - exp(-k dt)) / k * (+-g angle)   (pitch: +g, roll: -g;
+///          held, a random walk, on a sample without the drag reading, which gives k)
 /// Q = s^2 [[dt^3/3, dt^2/2], [dt^2/2, dt]] (white angular-acceleration error of density s),
 ///     and the bias' and the velocity's random walks
 /// gyro = rate + bias + noise
@@ -266,7 +267,8 @@ impl TorqueAttitudeKalman {
     }
 
     /// The air velocity the drag reading gives along body y and x (the roll and the pitch
-    /// axis' own), m/s; zero without [`TorqueAttitudeSample::drag`].
+    /// axis' own), m/s; held on samples without [`TorqueAttitudeSample::drag`] (zero if none
+    /// has come).
     pub fn air_velocity_m_s(&self) -> [f32; 2] {
         [self.axes[0].x[3], self.axes[1].x[3]]
     }
@@ -312,18 +314,26 @@ impl TorqueAttitudeKalman {
             // The tilt's share of gravity along the axis' velocity (small angle): a roll
             // accelerates toward body -y, a pitch toward body +x.
             let tilt_gain = if axis == 0 { -g * gain } else { g * gain };
-            kf.predict(
-                &[
-                    (0, 0, 1.0),
-                    (0, 1, dt),
-                    (1, 1, 1.0),
-                    (2, 2, 1.0),
-                    (3, 0, tilt_gain),
-                    (3, 3, decay),
-                ],
-                [0.5 * dt * dt * alpha, dt * alpha, 0.0, 0.0],
-                q,
-            )?;
+            let with_drag = [
+                (0, 0, 1.0),
+                (0, 1, dt),
+                (1, 1, 1.0),
+                (2, 2, 1.0),
+                (3, 0, tilt_gain),
+                (3, 3, decay),
+            ];
+            // Without the drag reading there is no drag rate to model the velocity with (an
+            // undamped integral of the tilt's gravity would run away): it is held, a random
+            // walk, and stays apart from the attitude states.
+            let held = [
+                (0, 0, 1.0),
+                (0, 1, dt),
+                (1, 1, 1.0),
+                (2, 2, 1.0),
+                (3, 3, 1.0),
+            ];
+            let f: &[(usize, usize, f32)] = if s.drag.is_some() { &with_drag } else { &held };
+            kf.predict(f, [0.5 * dt * dt * alpha, dt * alpha, 0.0, 0.0], q)?;
             kf.correct(s.gyro_rad_s[axis], &[(1, 1.0), (2, 1.0)], r_gyro)?;
             if let Some(d) = s.drag {
                 // Roll's velocity is body y, pitch's body x.
@@ -545,6 +555,43 @@ mod tests {
             assert!(kalman < 0.7 * plain, "seed {seed}: {kalman} vs {plain}");
             assert!(comp < 0.7 * plain, "seed {seed}: {comp} vs {plain}");
         }
+    }
+
+    /// Without the drag reading the air velocity is held: held at a tilt it stays zero (it
+    /// ran away as an undamped integral of the tilt's gravity before), and the attitude
+    /// states, which it never feeds, are unchanged by whatever the velocity does; a drag
+    /// reading then moves it.
+    #[test]
+    fn without_the_drag_reading_the_air_velocity_is_held() {
+        let mut f = TorqueAttitudeKalman::new(TorqueAttitudeConfig::default()).unwrap();
+        let tilted = TorqueAttitudeSample {
+            accel_angle_rad: Some([0.1, -0.05]),
+            dt_s: 0.005,
+            ..TorqueAttitudeSample::default()
+        };
+        for _ in 0..400 {
+            f.update(&tilted).unwrap();
+        }
+        assert_eq!(f.air_velocity_m_s(), [0.0, 0.0]);
+        assert!(f.angles_rad()[0] > 0.05, "{:?}", f.angles_rad());
+        // The attitude block is the same whatever the velocity state holds.
+        let mut g = f;
+        for axis in &mut g.axes {
+            axis.x[3] = 3.0;
+        }
+        for _ in 0..50 {
+            assert_eq!(f.update(&tilted).unwrap(), g.update(&tilted).unwrap());
+        }
+        assert_eq!(g.air_velocity_m_s(), [3.0, 3.0]);
+        let with_drag = TorqueAttitudeSample {
+            drag: Some(DragReading {
+                accel_xy_m_s2: [0.2, -0.1],
+                drag_rate_per_s: 0.46,
+            }),
+            ..tilted
+        };
+        f.update(&with_drag).unwrap();
+        assert!(f.air_velocity_m_s().iter().all(|v| *v != 0.0));
     }
 
     #[test]

@@ -332,8 +332,13 @@ impl TorqueAttitudeKalman {
                 (2, 2, 1.0),
                 (3, 3, 1.0),
             ];
-            let f: &[(usize, usize, f32)] = if s.drag.is_some() { &with_drag } else { &held };
-            kf.predict(f, [0.5 * dt * dt * alpha, dt * alpha, 0.0, 0.0], q)?;
+            let u = [0.5 * dt * dt * alpha, dt * alpha, 0.0, 0.0];
+            // One call per transition, so that each inlines with its entries known.
+            if s.drag.is_some() {
+                kf.predict(&with_drag, u, q)?;
+            } else {
+                kf.predict(&held, u, q)?;
+            }
             kf.correct(s.gyro_rad_s[axis], &[(1, 1.0), (2, 1.0)], r_gyro)?;
             if let Some(d) = s.drag {
                 // Roll's velocity is body y, pitch's body x.
